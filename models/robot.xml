@@ -1,0 +1,85 @@
+<!--
+  Differential-drive robot at Robotarium GRITSbot scale:
+  body diameter 0.11 m, wheel radius 0.016 m, axle length (wheel separation) 0.105 m,
+  wheel speed limit 12.5 rad/s (0.2 m/s).
+
+  Two wheel hinges, each driven by a velocity servo; two frictionless caster balls;
+  one chassis collision geom. Nothing else actuates the robot.
+  The robot's frame is its centre on the floor, x forward, z up.
+-->
+<mujoco model="gritsbot">
+  <compiler angle="radian"/>
+
+  <option timestep="0.003" integrator="implicitfast" cone="elliptic" impratio="10"/>
+
+  <default>
+    <default class="gritsbot">
+      <joint damping="1e-5" armature="1e-6"/>
+      <geom solref="0.008 1" solimp="0.95 0.99 0.001"/>
+      <default class="visual">
+        <geom type="mesh" contype="0" conaffinity="0" group="2" density="0"/>
+      </default>
+      <default class="collision">
+        <geom group="3"/>
+        <default class="chassis">
+          <geom type="cylinder" size="0.055 0.015" friction="0.3" rgba="0.15 0.35 0.8 1"/>
+        </default>
+        <default class="wheel">
+          <!-- A thin ellipsoid (flat along the hinge axis, local z) touches the floor at one
+               point on the wheel's mid-plane, so rolling follows v = r phi exactly; a
+               cylinder touches at its two rim edges and scrubs when turning. -->
+          <geom type="ellipsoid" size="0.016 0.016 0.005" friction="1.0 0.005 0.0001"
+                condim="3" rgba="0.1 0.1 0.1 1" mass="0.008"/>
+        </default>
+        <default class="caster">
+          <!-- Frictionless ball: condim 1 with priority so its contacts stay frictionless. -->
+          <geom type="sphere" size="0.006" condim="1" priority="1" rgba="0.6 0.6 0.6 1"
+                mass="0.002"/>
+        </default>
+      </default>
+      <default class="wheel_servo">
+        <!-- Velocity servo: torque = kv (target - speed), saturated by forcerange. -->
+        <velocity kv="0.05" ctrlrange="-12.5 12.5" forcerange="-0.04 0.04"/>
+      </default>
+    </default>
+  </default>
+
+  <worldbody>
+    <body name="base" childclass="gritsbot">
+      <freejoint name="root"/>
+      <!-- Chassis: bottom at z = 0.017, top at z = 0.047. -->
+      <geom name="chassis" class="chassis" pos="0 0 0.032" mass="0.12"/>
+      <geom name="marker" type="box" size="0.012 0.006 0.001" pos="0.035 0 0.0475"
+            contype="0" conaffinity="0" group="2" density="0" rgba="1 1 1 1"/>
+      <geom name="front_caster" class="caster" pos="0.04 0 0.006"/>
+      <geom name="rear_caster" class="caster" pos="-0.04 0 0.006"/>
+      <site name="centre" pos="0 0 0" size="0.005" group="4"/>
+      <body name="left_wheel" pos="0 0.0525 0.016" quat="0.7071068 -0.7071068 0 0">
+        <joint name="left_wheel" type="hinge" axis="0 0 1"/>
+        <geom name="left_wheel" class="wheel"/>
+        <geom name="left_tyre" type="cylinder" size="0.016 0.004" contype="0" conaffinity="0"
+              group="2" density="0" rgba="0.1 0.1 0.1 1"/>
+        <geom name="left_spoke" type="box" size="0.012 0.002 0.0045" contype="0"
+              conaffinity="0" group="2" density="0" rgba="0.9 0.9 0.9 1"/>
+      </body>
+      <body name="right_wheel" pos="0 -0.0525 0.016" quat="0.7071068 -0.7071068 0 0">
+        <joint name="right_wheel" type="hinge" axis="0 0 1"/>
+        <geom name="right_wheel" class="wheel"/>
+        <geom name="right_tyre" type="cylinder" size="0.016 0.004" contype="0" conaffinity="0"
+              group="2" density="0" rgba="0.1 0.1 0.1 1"/>
+        <geom name="right_spoke" type="box" size="0.012 0.002 0.0045" contype="0"
+              conaffinity="0" group="2" density="0" rgba="0.9 0.9 0.9 1"/>
+      </body>
+    </body>
+  </worldbody>
+
+  <actuator>
+    <velocity name="left" class="wheel_servo" joint="left_wheel"/>
+    <velocity name="right" class="wheel_servo" joint="right_wheel"/>
+  </actuator>
+
+  <sensor>
+    <framepos name="position" objtype="site" objname="centre"/>
+    <framequat name="orientation" objtype="site" objname="centre"/>
+  </sensor>
+</mujoco>

@@ -1,0 +1,17 @@
+"""The package's exceptions, rooted at :class:`MrtError` so callers can catch them all."""
+
+from __future__ import annotations
+
+
+class MrtError(Exception):
+    """Base class of mrt_mujoco's errors."""
+
+
+class ScenarioError(MrtError):
+    """A scenario file that cannot be used: one line naming the file, the key and the reason."""
+
+    def __init__(self, source: str, key: str, reason: str) -> None:
+        super().__init__(f"{source}: {key}: {reason}")
+        self.source = source
+        self.key = key
+        self.reason = reason

@@ -1,0 +1,57 @@
+"""Start poses of the robots: given, or drawn collision-free from a region with the seed."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mrt_mujoco.errors import ScenarioError
+from mrt_mujoco.scenario import ROBOT_RADIUS, PosesStart, Scenario
+
+# Centres this far apart are clear of the Robotarium's too-close check (0.135 m between points
+# 0.025 m ahead of each centre) whatever the headings: 0.135 + 2 * 0.025.
+MIN_START_SEPARATION = 0.185
+# Clearance kept between a drawn start and an obstacle or the payload.
+START_CLEARANCE = 0.05
+_MAX_DRAWS = 20_000
+
+
+def start_poses(scenario: Scenario, seed: int | None = None) -> np.ndarray:
+    """Start poses (N, 3) of [x, y, yaw]: the scenario's, or drawn from its region.
+
+    Random starts are drawn uniformly in the region (yaw uniform in [-pi, pi)) with
+    rejection of any pose closer than :data:`MIN_START_SEPARATION` to another robot or closer
+    than :data:`START_CLEARANCE` to an obstacle or the payload. The same seed gives the same
+    starts.
+
+    Raises:
+        ScenarioError: if the region cannot hold ``robots.count`` robots.
+    """
+    start = scenario.robots.start
+    n = scenario.robots.count
+    if isinstance(start, PosesStart):
+        return np.array(start.poses, dtype=float)
+    rng = np.random.default_rng(scenario.seed if seed is None else seed)
+    (x0, y0), (x1, y1) = start.region
+    lo = np.array([x0 + ROBOT_RADIUS, y0 + ROBOT_RADIUS])
+    hi = np.array([x1 - ROBOT_RADIUS, y1 - ROBOT_RADIUS])
+    if np.any(hi <= lo):
+        raise ScenarioError("<scenario>", "robots.start.region", "too small to hold one robot")
+    blockers = [(np.array(o.position), o.radius) for o in scenario.obstacles]
+    blockers.append((np.array(scenario.payload.pose[:2]), scenario.payload.circumradius))
+    poses: list[np.ndarray] = []
+    for _ in range(_MAX_DRAWS):
+        xy = rng.uniform(lo, hi)
+        yaw = rng.uniform(-np.pi, np.pi)
+        if any(np.linalg.norm(xy - p[:2]) < MIN_START_SEPARATION for p in poses):
+            continue
+        if any(np.linalg.norm(xy - c) < r + ROBOT_RADIUS + START_CLEARANCE for c, r in blockers):
+            continue
+        poses.append(np.array([xy[0], xy[1], yaw]))
+        if len(poses) == n:
+            return np.array(poses)
+    raise ScenarioError(
+        "<scenario>",
+        "robots.start.region",
+        f"cannot place {n} robots {MIN_START_SEPARATION} m apart in the region "
+        f"(placed {len(poses)})",
+    )
