@@ -16,6 +16,7 @@ from pydantic import (
     BaseModel,
     ConfigDict,
     Field,
+    PrivateAttr,
     ValidationError,
     model_validator,
 )
@@ -240,6 +241,12 @@ class Scenario(_Config):
     obstacles: tuple[ObstacleConfig, ...] = ()
     goal: GoalConfig
     controller: ControllerConfig = ControllerConfig()
+    _source: str = PrivateAttr(default="<scenario>")
+
+    @property
+    def source(self) -> str:
+        """The file this scenario came from, for error messages."""
+        return self._source
 
     @model_validator(mode="after")
     def _world_is_consistent(self) -> Scenario:
@@ -322,10 +329,12 @@ def scenario_from_dict(data: Any, source: str = "<scenario>") -> Scenario:
     if not isinstance(data, dict):
         raise ScenarioError(source, "(top level)", "the file must hold a mapping of keys")
     try:
-        return Scenario.model_validate(data)
+        scenario = Scenario.model_validate(data)
     except ValidationError as error:
         key, reason = _describe(error)
         raise ScenarioError(source, key, reason) from None
+    scenario._source = source
+    return scenario
 
 
 def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:

@@ -35,7 +35,7 @@ def start_poses(scenario: Scenario, seed: int | None = None) -> np.ndarray:
     lo = np.array([x0 + ROBOT_RADIUS, y0 + ROBOT_RADIUS])
     hi = np.array([x1 - ROBOT_RADIUS, y1 - ROBOT_RADIUS])
     if np.any(hi <= lo):
-        raise ScenarioError("<scenario>", "robots.start.region", "too small to hold one robot")
+        raise ScenarioError(scenario.source, "robots.start.region", "too small to hold one robot")
     blockers = [(np.array(o.position), o.radius) for o in scenario.obstacles]
     blockers.append((np.array(scenario.payload.pose[:2]), scenario.payload.circumradius))
     poses: list[np.ndarray] = []
@@ -50,7 +50,7 @@ def start_poses(scenario: Scenario, seed: int | None = None) -> np.ndarray:
         if len(poses) == n:
             return np.array(poses)
     raise ScenarioError(
-        "<scenario>",
+        scenario.source,
         "robots.start.region",
         f"cannot place {n} robots {MIN_START_SEPARATION} m apart in the region "
         f"(placed {len(poses)})",

@@ -1,0 +1,156 @@
+"""The transport task as a ``dm_env`` environment built on dm_control.
+
+Action: target speeds (rad/s) of the 2N wheel velocity servos, ordered
+[r0 left, r0 right, r1 left, ...]. Observation: robot poses and velocities, wheel speeds,
+payload pose and velocity, goal, obstacles. The environment is the only part of the package
+that touches MuJoCo; the controllers see observations only. Physics steps at
+``sim.timestep``; one environment step is one control period (``sim.substeps`` physics steps).
+"""
+
+from __future__ import annotations
+
+import collections
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from dm_control import mujoco as dm_mujoco
+from dm_control.rl import control
+from dm_env import specs
+
+from mrt_mujoco.scenario import MAX_WHEEL_SPEED, Scenario
+from mrt_mujoco.scene import Scene, SceneIndex, build_scene
+
+
+def quat_yaw(quat: np.ndarray) -> np.ndarray:
+    """Yaw (rad) of quaternions [..., w, x, y, z]."""
+    w, x, y, z = quat[..., 0], quat[..., 1], quat[..., 2], quat[..., 3]
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+@dataclass(frozen=True)
+class Contacts:
+    """Which kinds of contact exist right now (one control step)."""
+
+    robot_robot: bool
+    robot_obstacle: bool
+    payload_obstacle: bool
+    robot_payload: int  # number of robots touching the payload
+
+
+def classify_contacts(data: mujoco.MjData, index: SceneIndex) -> Contacts:
+    """Classify the active contacts by the bodies they join (vectorised over contacts)."""
+    n = data.ncon
+    if n == 0:
+        return Contacts(False, False, False, 0)
+    geoms = data.contact.geom[:n]
+    owner = index.geom_robot[geoms]  # (n, 2) robot index or -1
+    is_obstacle = np.isin(geoms, index.obstacle_geoms)
+    is_payload = geoms == index.payload_geom
+    robot = owner >= 0
+    robot_robot = bool(np.any(robot[:, 0] & robot[:, 1] & (owner[:, 0] != owner[:, 1])))
+    robot_obstacle = bool(np.any((robot[:, 0] & is_obstacle[:, 1]) | (robot[:, 1] & is_obstacle[:, 0])))
+    payload_obstacle = bool(
+        np.any((is_payload[:, 0] & is_obstacle[:, 1]) | (is_payload[:, 1] & is_obstacle[:, 0]))
+    )
+    touching = np.concatenate([owner[is_payload[:, 1], 0], owner[is_payload[:, 0], 1]])
+    robot_payload = int(np.unique(touching[touching >= 0]).size)
+    return Contacts(robot_robot, robot_obstacle, payload_obstacle, robot_payload)
+
+
+class TransportTask(control.Task):
+    """Push the payload to the goal. The reward is minus the payload's distance to the goal."""
+
+    def __init__(self, scenario: Scenario, index: SceneIndex) -> None:
+        super().__init__()
+        self._scenario = scenario
+        self._index = index
+        self._goal = np.asarray(scenario.goal.position, dtype=float)
+        self._obstacles = np.array(
+            [[*o.position, o.radius] for o in scenario.obstacles], dtype=float
+        ).reshape(-1, 3)
+        self._actuators = index.wheel_actuator_order
+        self.contacts = Contacts(False, False, False, 0)
+
+    def initialize_episode(self, physics: dm_mujoco.Physics) -> None:
+        # The robots' and the payload's start poses are the model's qpos0 (set when composing
+        # the scene), so a reset to the model's defaults is the whole initial state.
+        physics.data.ctrl[:] = 0.0
+        self.contacts = Contacts(False, False, False, 0)
+
+    def action_spec(self, physics: dm_mujoco.Physics) -> specs.BoundedArray:
+        n = self._actuators.size
+        return specs.BoundedArray(
+            shape=(n,),
+            dtype=np.float64,
+            minimum=np.full(n, -MAX_WHEEL_SPEED),
+            maximum=np.full(n, MAX_WHEEL_SPEED),
+            name="wheel_speeds",
+        )
+
+    def before_step(self, action: np.ndarray, physics: dm_mujoco.Physics) -> None:
+        # The servos' ctrlrange clamps the target; the action is the commanded wheel speed.
+        physics.data.ctrl[self._actuators] = action
+
+    def after_step(self, physics: dm_mujoco.Physics) -> None:
+        self.contacts = classify_contacts(physics.data, self._index)
+
+    def get_observation(self, physics: dm_mujoco.Physics) -> collections.OrderedDict:
+        d = physics.data
+        ix = self._index
+        qa = ix.robot_qpos[:, None] + np.arange(7)
+        q = d.qpos[qa]  # (N, 7): x y z qw qx qy qz
+        va = ix.robot_qvel[:, None] + np.arange(6)
+        v = d.qvel[va]  # (N, 6): world linear velocity, then body-frame angular velocity
+        pq = d.qpos[ix.payload_qpos : ix.payload_qpos + 7]
+        pv = d.qvel[ix.payload_qvel : ix.payload_qvel + 6]
+        obs = collections.OrderedDict()
+        obs["time"] = np.array(d.time)
+        obs["robot_poses"] = np.column_stack([q[:, 0], q[:, 1], quat_yaw(q[:, 3:7])])
+        obs["robot_velocities"] = np.column_stack([v[:, 0], v[:, 1], v[:, 5]])
+        obs["wheel_speeds"] = d.qvel[ix.wheel_qvel]
+        obs["payload_pose"] = np.array([pq[0], pq[1], quat_yaw(pq[3:7])])
+        obs["payload_height"] = np.array(pq[2])
+        obs["payload_tilt"] = np.array(_tilt(pq[3:7]))
+        obs["payload_velocity"] = np.array([pv[0], pv[1], pv[5]])
+        obs["goal"] = self._goal.copy()
+        obs["obstacles"] = self._obstacles.copy()
+        return obs
+
+    def get_reward(self, physics: dm_mujoco.Physics) -> float:
+        ix = self._index
+        xy = physics.data.qpos[ix.payload_qpos : ix.payload_qpos + 2]
+        return -float(np.linalg.norm(xy - self._goal))
+
+
+def _tilt(quat: np.ndarray) -> float:
+    """Angle (rad) between the body's z axis and the world's z axis."""
+    w, x, y, _ = quat
+    return float(np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)))
+
+
+@dataclass
+class TransportEnvironment:
+    """The dm_control environment together with the scene it simulates."""
+
+    env: control.Environment
+    scene: Scene
+    task: TransportTask
+
+    @property
+    def physics(self) -> dm_mujoco.Physics:
+        return self.env.physics
+
+
+def make_environment(scenario: Scenario, poses: np.ndarray | None = None) -> TransportEnvironment:
+    """Compose the scenario's scene and wrap it as a dm_env environment."""
+    scene = build_scene(scenario, poses)
+    physics = dm_mujoco.Physics.from_model(scene.model)
+    task = TransportTask(scenario, scene.index)
+    env = control.Environment(
+        physics,
+        task,
+        time_limit=scenario.sim.time_limit,
+        n_sub_steps=scenario.sim.substeps,
+    )
+    return TransportEnvironment(env=env, scene=scene, task=task)

@@ -1,0 +1,189 @@
+"""The seed report's scripted controller as a policy: observation in, wheel speeds out.
+
+Approach (eq. 1-8 potential fields, heading PID), Formation (eq. 9) and Transport (eq. 9 plus
+the centroid term), switched by the supervisor, each followed by the barrier-certificate
+safety filter and the unicycle-to-wheel mapping. Any other policy with the same call
+signature (for example a learned one) can replace it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from mrt_mujoco import drive, formation, pid, potential_fields, supervisor
+from mrt_mujoco.safety_filter import SafetyFilter
+from mrt_mujoco.scenario import (
+    AXLE_LENGTH,
+    MAX_WHEEL_SPEED,
+    ROBOT_RADIUS,
+    WHEEL_RADIUS,
+    Scenario,
+)
+from mrt_mujoco.supervisor import Measures, Mode
+
+
+def cage_radius(scenario: Scenario) -> float:
+    """Radius of the ring of robot centres around the payload: touching, plus a small gap."""
+    return (
+        scenario.payload.circumradius + ROBOT_RADIUS + scenario.controller.formation.cage_gap
+    )
+
+
+@dataclass(frozen=True)
+class Step:
+    """What the policy decided at one control step (for the recorder and the report)."""
+
+    mode: Mode
+    measures: Measures
+    heading_desired: np.ndarray  # (N,) rad; NaN where a robot has no desired heading
+    wheel_speeds: np.ndarray  # (N, 2) commanded [left, right], rad/s
+    filter_active: bool
+
+
+class SeedPolicy:
+    """The scripted controller of the seed report, with the supervisor inside."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        c = scenario.controller
+        self._c = c
+        self.n = scenario.robots.count
+        self._radius = cage_radius(scenario)
+        self._obstacle_xy = np.array([o.position for o in scenario.obstacles]).reshape(-1, 2)
+        self._obstacle_r = np.array([o.radius for o in scenario.obstacles])
+        self._goal = np.asarray(scenario.goal.position, dtype=float)
+        self._dt = scenario.sim.substeps * scenario.sim.timestep
+        self._adjacency = formation.graph(c.formation.graph, self.n)
+        self._filter = (
+            SafetyFilter(
+                n_robots=self.n,
+                hull_radius=ROBOT_RADIUS + c.drive.projection_distance,
+                obstacle_centers=self._obstacle_xy,
+                obstacle_radii=self._obstacle_r,
+                arena_half=scenario.arena.half,
+                config=c.safety,
+                v_max=c.drive.v_max,
+            )
+            if c.safety.enabled
+            else None
+        )
+        self.reset()
+
+    def reset(self) -> None:
+        self.state = supervisor.start()
+        self._pid = pid.PidState.zeros(self.n)
+        self._assignment: np.ndarray | None = None
+        self._desired: np.ndarray | None = None
+        self._holding = np.zeros(self.n, dtype=bool)
+        self.last: Step | None = None
+
+    @property
+    def mode(self) -> Mode:
+        return self.state.mode
+
+    def slots(self, payload_pose: np.ndarray) -> np.ndarray:
+        """Each robot's slot (N, 2) around the payload, in robot order."""
+        ring = potential_fields.slot_positions(
+            payload_pose[:2], float(payload_pose[2]), self.n, self._radius
+        )
+        if self._assignment is None:
+            raise RuntimeError("slots are assigned on the first call")
+        return ring[self._assignment]
+
+    def __call__(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
+        poses = obs["robot_poses"]
+        xy, theta = poses[:, :2], poses[:, 2]
+        payload = obs["payload_pose"]
+        if self._assignment is None:
+            ring = potential_fields.slot_positions(
+                payload[:2], float(payload[2]), self.n, self._radius
+            )
+            # Robots take slots by minimum total distance, not by index.
+            self._assignment = potential_fields.assign_slots(xy, ring)
+            self._desired = formation.distance_matrix(ring[self._assignment])
+        slots = self.slots(payload)
+        measures = Measures(
+            time=float(obs["time"]),
+            max_slot_error=float(np.max(np.linalg.norm(xy - slots, axis=1))),
+            formation_error=formation.formation_error(xy, self._adjacency, self._desired),
+            payload_error=float(np.linalg.norm(payload[:2] - self._goal)),
+            payload_speed=float(np.linalg.norm(obs["payload_velocity"][:2])),
+        )
+        self.state = supervisor.advance(
+            self.state, measures, self._c.supervisor, self.scenario.goal.tolerance
+        )
+        mode = self.state.mode
+        if mode is Mode.APPROACH:
+            v, w, heading = self._approach(xy, theta, slots, payload)
+        elif mode in (Mode.FORMATION, Mode.TRANSPORT):
+            u = formation.formation_velocity(
+                xy, self._adjacency, self._desired, self._c.formation.gain, self._c.formation.v_max
+            )
+            if mode is Mode.TRANSPORT:
+                # The transport term drives the payload, the thing to deliver, to the goal;
+                # the formation carries it along (see formation.transport_velocity).
+                u = u + formation.transport_velocity(
+                    payload[:2],
+                    self._goal,
+                    self._c.formation.transport_gain,
+                    self._c.formation.transport_speed,
+                )
+            heading = np.where(np.linalg.norm(u, axis=1) > 1e-4, np.arctan2(u[:, 1], u[:, 0]), np.nan)
+            v, w = drive.si_to_unicycle(u, theta, self._c.drive.projection_distance)
+        else:
+            v = w = np.zeros(self.n)
+            heading = np.full(self.n, np.nan)
+        v, w, active = self._safe(xy, theta, v, w)
+        wheels = drive.unicycle_to_wheels(v, w, WHEEL_RADIUS, AXLE_LENGTH, MAX_WHEEL_SPEED)
+        self.last = Step(mode, measures, heading, wheels, active)
+        return wheels.reshape(-1)
+
+    def _approach(
+        self, xy: np.ndarray, theta: np.ndarray, slots: np.ndarray, payload: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Potential fields (eq. 1-8) and the heading PID; arrived robots hold still."""
+        c = self._c
+        force = potential_fields.approach_force(
+            xy,
+            slots,
+            self._obstacle_xy,
+            self._obstacle_r,
+            payload[:2],
+            self.scenario.payload.circumradius,
+            ROBOT_RADIUS,
+            c.fields,
+        )
+        heading = np.arctan2(force[:, 1], force[:, 0])
+        omega, self._pid = pid.heading_pid(heading, theta, self._pid, c.pid, self._dt)
+        error = pid.wrap_angle(heading - theta)
+        v = pid.forward_speed(np.linalg.norm(force, axis=1), error, c.drive)
+        # Hysteresis: arrive at half the slot tolerance, resume beyond the full tolerance.
+        dist = np.linalg.norm(xy - slots, axis=1)
+        tol = c.supervisor.slot_tolerance
+        self._holding = np.where(self._holding, dist < tol, dist < tol / 2)
+        if np.any(self._holding):
+            v = np.where(self._holding, 0.0, v)
+            omega = np.where(self._holding, 0.0, omega)
+            self._pid = pid.PidState(
+                integral=np.where(self._holding, 0.0, self._pid.integral),
+                previous_error=self._pid.previous_error,
+                started=self._pid.started,
+            )
+        return v, omega, heading
+
+    def _safe(
+        self, xy: np.ndarray, theta: np.ndarray, v: np.ndarray, w: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, bool]:
+        """Barrier-certificate filter on the look-ahead points, then back to (v, w)."""
+        if self._filter is None:
+            return v, w, False
+        d = self._c.drive.projection_distance
+        u = drive.unicycle_to_si(v, w, theta, d)
+        safe = self._filter.filter(drive.lookahead_points(xy, theta, d), u, self._dt)
+        if not self._filter.last_active and np.array_equal(safe, u):
+            return v, w, False
+        v2, w2 = drive.si_to_unicycle(safe, theta, d)
+        return v2, w2, True

@@ -1,0 +1,228 @@
+"""Rerun recording of a run, written offscreen to an ``.rrd`` with a default blueprint.
+
+Static geometry (every geom with its real shape, in its body's frame) is logged once; the
+per-step data (body poses, headings, formation error, payload distance, wheel commands) is
+buffered in numpy arrays and sent in bulk with ``send_columns`` when the run ends, so
+recording costs little next to the physics.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from mrt_mujoco.scenario import MAX_WHEEL_SPEED, Scenario
+from mrt_mujoco.scene import SceneIndex
+
+BODIES = "world/bodies"
+TRAJECTORIES = "world/trajectories"
+
+
+def body_entity(name: str) -> str:
+    """Flat entity path of a body: MuJoCo poses are world-frame, so bodies never nest."""
+    return f"{BODIES}/{rr.escape_entity_path_part(name)}"
+
+
+def _xyzw(wxyz: np.ndarray) -> np.ndarray:
+    return np.asarray(wxyz)[..., [1, 2, 3, 0]]
+
+
+def _rgba(model: mujoco.MjModel, g: int) -> np.ndarray:
+    mat = model.geom_matid[g]
+    rgba = model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[g]
+    return (np.clip(rgba, 0, 1) * 255).astype(np.uint8)
+
+
+def geom_archetype(model: mujoco.MjModel, g: int) -> rr.AsComponents | None:
+    """The rerun shape of geom ``g`` in its own frame, or None for types not drawn."""
+    size = model.geom_size[g]
+    color = _rgba(model, g)
+    t = model.geom_type[g]
+    G = mujoco.mjtGeom
+    if t == G.mjGEOM_BOX:
+        return rr.Boxes3D(half_sizes=[size], colors=[color], fill_mode="solid")
+    if t == G.mjGEOM_CYLINDER:
+        return rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=[color],
+                              fill_mode="solid")
+    if t == G.mjGEOM_SPHERE:
+        return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[color], fill_mode="solid")
+    if t == G.mjGEOM_ELLIPSOID:
+        return rr.Ellipsoids3D(half_sizes=[size], colors=[color], fill_mode="solid")
+    if t == G.mjGEOM_PLANE:
+        return rr.Boxes3D(half_sizes=[[size[0], size[1], 0.0005]], centers=[[0, 0, -0.0005]],
+                          colors=[color], fill_mode="solid")
+    if t == G.mjGEOM_MESH:
+        m = model.geom_dataid[g]
+        v0, nv = model.mesh_vertadr[m], model.mesh_vertnum[m]
+        f0, nf = model.mesh_faceadr[m], model.mesh_facenum[m]
+        return rr.Mesh3D(
+            vertex_positions=model.mesh_vert[v0 : v0 + nv],
+            triangle_indices=model.mesh_face[f0 : f0 + nf],
+            albedo_factor=color,
+        )
+    return None
+
+
+class Recorder:
+    """Buffers a run and writes it to ``path`` as a rerun recording."""
+
+    def __init__(
+        self, path: Path, model: mujoco.MjModel, index: SceneIndex, scenario: Scenario
+    ) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._model = model
+        self._n = index.n_robots
+        self.rec = rr.RecordingStream("mrt_mujoco", recording_id=f"{scenario.name}-{scenario.seed}")
+        self.rec.save(str(self.path), default_blueprint=blueprint(self._n))
+        # Moving bodies: every body under a free joint (robots, their wheels, the payload).
+        free = model.body_rootid != 0
+        self._moving = np.nonzero(free)[0]
+        self._names = [model.body(b).name for b in range(model.nbody)]
+        self._robot_bodies = index.robot_bodies
+        self._payload_body = index.payload_body
+        self._goal = np.asarray(scenario.goal.position)
+        self._times: list[float] = []
+        self._xpos: list[np.ndarray] = []
+        self._xquat: list[np.ndarray] = []
+        self._heading: list[np.ndarray] = []
+        self._heading_desired: list[np.ndarray] = []
+        self._formation_error: list[float] = []
+        self._payload_distance: list[float] = []
+        self._wheels: list[np.ndarray] = []
+        self._modes: list[tuple[float, str]] = []
+        self.closed = False
+
+    def log_static(self, data: mujoco.MjData) -> None:
+        """Geometry and fixed bodies, once."""
+        rec, model = self.rec, self._model
+        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for g in range(model.ngeom):
+            shape = geom_archetype(model, g)
+            if shape is None:
+                continue
+            b = model.geom_bodyid[g]
+            name = model.geom(g).name or f"geom{g}"
+            path = f"{body_entity(self._names[b])}/{rr.escape_entity_path_part(name)}"
+            rec.log(
+                path,
+                rr.Transform3D(translation=model.geom_pos[g], quaternion=_xyzw(model.geom_quat[g])),
+                static=True,
+            )
+            rec.log(path, shape, static=True)
+        for b in range(model.nbody):
+            if b not in self._moving:
+                rec.log(
+                    body_entity(self._names[b]),
+                    rr.Transform3D(translation=data.xpos[b], quaternion=_xyzw(data.xquat[b])),
+                    static=True,
+                )
+        rec.log("plots/wheels/limit", rr.SeriesLines(colors=[[200, 0, 0]], names=["limit"]),
+                static=True)
+        for i in range(self._n):
+            rec.log(f"plots/heading/r{i}/desired", rr.SeriesLines(names=[f"r{i} desired"]),
+                    static=True)
+            rec.log(f"plots/heading/r{i}/actual", rr.SeriesLines(names=[f"r{i} actual"]),
+                    static=True)
+
+    def append(
+        self,
+        data: mujoco.MjData,
+        heading: np.ndarray,
+        heading_desired: np.ndarray,
+        formation_error: float,
+        payload_xy: np.ndarray,
+        wheels: np.ndarray,
+        mode: str,
+    ) -> None:
+        """Buffer one control step (cheap: a few array copies)."""
+        t = float(data.time)
+        self._times.append(t)
+        self._xpos.append(data.xpos[self._moving].copy())
+        self._xquat.append(data.xquat[self._moving].copy())
+        self._heading.append(heading.copy())
+        self._heading_desired.append(heading_desired.copy())
+        self._formation_error.append(formation_error)
+        self._payload_distance.append(float(np.linalg.norm(payload_xy - self._goal)))
+        self._wheels.append(np.asarray(wheels).reshape(-1).copy())
+        if not self._modes or self._modes[-1][1] != mode:
+            self._modes.append((t, mode))
+
+    @property
+    def steps(self) -> int:
+        return len(self._times)
+
+    def close(self) -> None:
+        """Send everything buffered, in bulk, and finish the file."""
+        if self.closed:
+            return
+        self.closed = True
+        rec = self.rec
+        if self._times:
+            t = np.array(self._times)
+            index = [
+                rr.TimeColumn("sim_time", duration=t),
+                rr.TimeColumn("step", sequence=np.arange(t.size)),
+            ]
+            xpos = np.stack(self._xpos)
+            xquat = _xyzw(np.stack(self._xquat))
+            for k, b in enumerate(self._moving):
+                rec.send_columns(
+                    body_entity(self._names[b]),
+                    indexes=index,
+                    columns=rr.Transform3D.columns(translation=xpos[:, k], quaternion=xquat[:, k]),
+                )
+            heading = np.unwrap(np.stack(self._heading), axis=0)
+            desired = np.stack(self._heading_desired)
+            # Show the desired heading on the same branch as the actual one.
+            desired = heading + np.angle(np.exp(1j * (desired - heading)))
+            for i in range(self._n):
+                self._scalars(f"plots/heading/r{i}/actual", index, heading[:, i])
+                self._scalars(f"plots/heading/r{i}/desired", index, desired[:, i])
+            self._scalars("plots/formation_error", index, np.array(self._formation_error))
+            self._scalars("plots/payload_distance", index, np.array(self._payload_distance))
+            wheels = np.stack(self._wheels)
+            for i in range(self._n):
+                for s, side in enumerate(("left", "right")):
+                    self._scalars(f"plots/wheels/r{i}/{side}", index, wheels[:, 2 * i + s])
+            self._scalars("plots/wheels/limit", index, np.full(t.size, MAX_WHEEL_SPEED))
+            rmask = np.isin(self._moving, self._robot_bodies)
+            paths = [xpos[:, k, :] for k in np.nonzero(rmask)[0]]
+            paths.append(xpos[:, int(np.nonzero(self._moving == self._payload_body)[0][0]), :])
+            rec.log(f"{TRAJECTORIES}", rr.LineStrips3D(paths, radii=0.003), static=True)
+            mt = np.array([m[0] for m in self._modes])
+            rec.send_columns(
+                "log/mode",
+                indexes=[rr.TimeColumn("sim_time", duration=mt)],
+                columns=rr.TextLog.columns(text=[f"mode: {m[1]}" for m in self._modes]),
+            )
+        rec.flush()
+        rec.disconnect()
+
+    def _scalars(self, path: str, index: list, values: np.ndarray) -> None:
+        self.rec.send_columns(path, indexes=index, columns=rr.Scalars.columns(scalars=values))
+
+
+def blueprint(n_robots: int) -> rrb.Blueprint:
+    """Default layout: the 3D scene beside the seed's Figure 7 and the mission's plots."""
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="world", name="scene"),
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin="plots/heading", name="heading: desired vs actual"),
+                rrb.TimeSeriesView(
+                    origin="plots",
+                    contents=["plots/formation_error", "plots/payload_distance"],
+                    name="formation error and payload distance (m)",
+                ),
+                rrb.TimeSeriesView(origin="plots/wheels", name="wheel commands (rad/s)"),
+                rrb.TextLogView(origin="log", name="mode"),
+            ),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )

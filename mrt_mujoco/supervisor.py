@@ -1,0 +1,93 @@
+"""The mission's modes: Approach -> Formation -> Transport -> Delivered, or Failed.
+
+Modes switch on measured conditions, never on iteration counts (the seed switched after 2000
+iterations): every robot within a tolerance of its slot; the formation error below a
+threshold; the payload within the goal tolerance and at rest. Each mode has a time budget.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+from mrt_mujoco.scenario import SupervisorConfig
+
+
+class Mode(enum.IntEnum):
+    APPROACH = 0
+    FORMATION = 1
+    TRANSPORT = 2
+    DELIVERED = 3
+    FAILED = 4
+
+    @property
+    def label(self) -> str:
+        return self.name.lower()
+
+    @property
+    def final(self) -> bool:
+        return self in (Mode.DELIVERED, Mode.FAILED)
+
+
+@dataclass(frozen=True)
+class Measures:
+    """What the supervisor looks at, measured from one observation."""
+
+    time: float
+    max_slot_error: float  # m, the worst robot's distance to its slot
+    formation_error: float  # m, the worst edge's length error
+    payload_error: float  # m, payload centre to goal
+    payload_speed: float  # m/s
+
+
+@dataclass(frozen=True)
+class SupervisorState:
+    mode: Mode
+    entered: float  # time the mode was entered (s)
+    reason: str = ""
+
+
+def start() -> SupervisorState:
+    return SupervisorState(Mode.APPROACH, 0.0)
+
+
+def budget(mode: Mode, config: SupervisorConfig) -> float:
+    """Time budget (s) of a mode."""
+    return {
+        Mode.APPROACH: config.approach_time,
+        Mode.FORMATION: config.formation_time,
+        Mode.TRANSPORT: config.transport_time,
+    }.get(mode, float("inf"))
+
+
+def advance(
+    state: SupervisorState, m: Measures, config: SupervisorConfig, goal_tolerance: float
+) -> SupervisorState:
+    """The next supervisor state given this step's measures (a pure function)."""
+    mode = state.mode
+    if mode.final:
+        return state
+    if mode is Mode.APPROACH and m.max_slot_error < config.slot_tolerance:
+        return SupervisorState(Mode.FORMATION, m.time)
+    if mode is Mode.FORMATION and m.formation_error < config.formation_tolerance:
+        return SupervisorState(Mode.TRANSPORT, m.time)
+    if (
+        mode is Mode.TRANSPORT
+        and m.payload_error < goal_tolerance
+        and m.payload_speed < config.rest_speed
+    ):
+        return SupervisorState(Mode.DELIVERED, m.time, "payload at rest within the goal tolerance")
+    if m.time - state.entered > budget(mode, config):
+        return SupervisorState(
+            Mode.FAILED,
+            m.time,
+            f"{mode.label} did not finish within its budget of {budget(mode, config):g} s",
+        )
+    return state
+
+
+def fail(state: SupervisorState, time: float, reason: str) -> SupervisorState:
+    """Stop the mission with a reason (time limit, unhealthy simulation, ...)."""
+    if state.mode.final:
+        return state
+    return SupervisorState(Mode.FAILED, time, reason)
