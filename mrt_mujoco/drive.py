@@ -1,0 +1,108 @@
+"""Differential-drive mappings of the Robotarium (shared/reference/robotarium.md).
+
+Unicycle commands ``(v, w)`` to wheel speeds and back, and the near-identity diffeomorphism
+between a single-integrator velocity of a point ``d`` ahead of the robot and ``(v, w)``, which
+the seed used through the Robotarium's own conversion (section IV). Vectorized over robots:
+``v, w, theta`` are (N,), planar vectors (N, 2).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Relative slack of the actuator-limit check, so that driving exactly at the limit (e.g.
+# v = 0.2 m/s with r = 0.016 m) is not counted because of rounding.
+_LIMIT_SLACK = 1e-9
+
+
+def _raw_wheels(
+    v: np.ndarray, w: np.ndarray, wheel_radius: float, axle_length: float
+) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    w = np.asarray(w, dtype=float)
+    left = (2.0 * v - axle_length * w) / (2.0 * wheel_radius)
+    right = (2.0 * v + axle_length * w) / (2.0 * wheel_radius)
+    return np.stack([left, right], axis=-1)
+
+
+def unicycle_to_wheels(
+    v: np.ndarray,
+    w: np.ndarray,
+    wheel_radius: float,
+    axle_length: float,
+    max_wheel_speed: float,
+) -> np.ndarray:
+    """Wheel speeds ``[phi_L, phi_R]`` (N, 2) (rad/s) of unicycle commands, saturated.
+
+    ``phi_L = (2v - l w) / (2r)``, ``phi_R = (2v + l w) / (2r)``. When a wheel would exceed
+    ``max_wheel_speed`` both wheels of that robot are scaled by the same factor, which keeps
+    their ratio and so the path's curvature ``w / v``.
+    """
+    phi = _raw_wheels(v, w, wheel_radius, axle_length)
+    peak = np.max(np.abs(phi), axis=-1, keepdims=True)
+    scale = np.minimum(1.0, max_wheel_speed / np.maximum(peak, 1e-300))
+    return phi * scale
+
+
+def wheel_commands_exceed(
+    v: np.ndarray,
+    w: np.ndarray,
+    wheel_radius: float,
+    axle_length: float,
+    max_wheel_speed: float,
+) -> np.ndarray:
+    """Whether each robot's unsaturated wheel command exceeds the limit, bool (N,).
+
+    This is the Robotarium's actuator-limit check, made before velocities are clipped.
+    """
+    phi = _raw_wheels(v, w, wheel_radius, axle_length)
+    return np.max(np.abs(phi), axis=-1) > max_wheel_speed * (1.0 + _LIMIT_SLACK)
+
+
+def wheels_to_unicycle(
+    phi: np.ndarray, wheel_radius: float, axle_length: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Unicycle ``(v, w)`` of wheel speeds ``phi`` (N, 2) ``[left, right]``.
+
+    ``v = r (phi_L + phi_R) / 2``, ``w = r (phi_R - phi_L) / l``.
+    """
+    phi = np.asarray(phi, dtype=float)
+    left, right = phi[..., 0], phi[..., 1]
+    return wheel_radius * (left + right) / 2.0, wheel_radius * (right - left) / axle_length
+
+
+def si_to_unicycle(
+    u: np.ndarray, theta: np.ndarray, projection_distance: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Unicycle ``(v, w)`` that gives the point ``d`` ahead of each robot the velocity ``u``.
+
+    ``v = cos(th) ux + sin(th) uy``, ``w = (-sin(th) ux + cos(th) uy) / d``.
+
+    Args:
+        u: single-integrator velocities (N, 2) of the look-ahead points (m/s).
+        theta: headings (N,) (rad).
+        projection_distance: look-ahead distance ``d`` (m).
+    """
+    u = np.asarray(u, dtype=float)
+    c, s = np.cos(theta), np.sin(theta)
+    v = c * u[..., 0] + s * u[..., 1]
+    w = (-s * u[..., 0] + c * u[..., 1]) / projection_distance
+    return v, w
+
+
+def unicycle_to_si(
+    v: np.ndarray, w: np.ndarray, theta: np.ndarray, projection_distance: float
+) -> np.ndarray:
+    """Velocity (N, 2) of the look-ahead points under ``(v, w)``: inverse of si_to_unicycle.
+
+    ``ux = cos(th) v - d sin(th) w``, ``uy = sin(th) v + d cos(th) w``.
+    """
+    c, s = np.cos(theta), np.sin(theta)
+    d = projection_distance
+    return np.stack([c * v - d * s * w, s * v + d * c * w], axis=-1)
+
+
+def lookahead_points(xy: np.ndarray, theta: np.ndarray, projection_distance: float) -> np.ndarray:
+    """Points (N, 2) at ``projection_distance`` ahead of each robot along its heading."""
+    heading = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    return np.asarray(xy, dtype=float) + projection_distance * heading
