@@ -149,6 +149,8 @@ def natural_frequency(den: np.ndarray) -> float:
 def damping_ratio(den: np.ndarray) -> float:
     """``zeta = a1 / (2 sqrt(a2 a0))`` of a second-order denominator ``a2 s^2 + a1 s + a0``."""
     a2, a1, a0 = (float(c) for c in den)
+    if a2 * a0 <= 0.0:
+        return math.inf if a1 > 0 else math.nan  # no oscillatory pair (e.g. Ki = 0)
     return a1 / (2.0 * math.sqrt(a2 * a0))
 
 

@@ -166,3 +166,8 @@ def test_forward_speed_slows_with_heading_error_and_stops_past_90_degrees() -> N
         pid.forward_speed(np.ones(181), errors, squared),
         drive.v_max * np.maximum(0, np.cos(errors)) ** 2,
     )
+
+
+def test_damping_ratio_without_integral_is_overdamped() -> None:
+    _, den = pid.closed_loop_tf(GAINS.model_copy(update={"ki": 0.0}))
+    assert pid.natural_frequency(den) == 0.0 and pid.damping_ratio(den) == math.inf

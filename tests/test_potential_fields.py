@@ -60,8 +60,7 @@ def test_assignment_is_optimal_against_brute_force(n: int, m: int) -> None:
         assert a.dtype.kind == "i" and len(set(a.tolist())) == n
         cost = np.linalg.norm(robots[:, None] - slots[None], axis=-1)
         best = min(
-            sum(cost[i, perm[i]] for i in range(n))
-            for perm in itertools.permutations(range(m), n)
+            sum(cost[i, perm[i]] for i in range(n)) for perm in itertools.permutations(range(m), n)
         )
         assert cost[np.arange(n), a].sum() == pytest.approx(best, rel=1e-12)
 
