@@ -14,7 +14,11 @@
 
   <default>
     <default class="gritsbot">
-      <joint damping="1e-5" armature="1e-6"/>
+      <!-- armature: the geared motor's reflected rotor inertia. It must dwarf the wheel's own
+           (~1e-6): with 1e-6, a servo saturated at forcerange spins an unloaded wheel by
+           forcerange * timestep / armature (tens of rad/s) in one step, so the wheels overshot
+           to 75 rad/s and the robot hopped for most of a second after each start or stop. -->
+      <joint damping="1e-5" armature="1e-4"/>
       <geom solref="0.008 1" solimp="0.95 0.99 0.001"/>
       <default class="visual">
         <geom type="mesh" contype="0" conaffinity="0" group="2" density="0"/>

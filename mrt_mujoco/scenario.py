@@ -58,9 +58,9 @@ class SimConfig(_Config):
     @model_validator(mode="after")
     def _period_covers_step(self) -> SimConfig:
         if self.control_period < self.timestep:
-            raise ValueError(
-                f"control_period ({self.control_period}) is shorter than timestep "
-                f"({self.timestep})"
+            raise _KeyError(
+                "control_period",
+                f"is shorter than timestep {self.timestep} (got {self.control_period})",
             )
         return self
 
@@ -92,7 +92,9 @@ class RegionStart(_Config):
     def _ordered(self) -> RegionStart:
         (x0, y0), (x1, y1) = self.region
         if not (x0 < x1 and y0 < y1):
-            raise ValueError("must be [[xmin, ymin], [xmax, ymax]] with xmin < xmax, ymin < ymax")
+            raise _KeyError(
+                "region", "must be [[xmin, ymin], [xmax, ymax]] with xmin < xmax, ymin < ymax"
+            )
         return self
 
 
@@ -107,8 +109,8 @@ class RobotsConfig(_Config):
     @model_validator(mode="after")
     def _poses_match_count(self) -> RobotsConfig:
         if isinstance(self.start, PosesStart) and len(self.start.poses) != self.count:
-            raise ValueError(
-                f"start.poses has {len(self.start.poses)} poses for count={self.count} robots"
+            raise _KeyError(
+                "start.poses", f"{len(self.start.poses)} poses given for count={self.count} robots"
             )
         return self
 
@@ -126,9 +128,9 @@ class PayloadConfig(_Config):
     @model_validator(mode="after")
     def _size_matches_shape(self) -> PayloadConfig:
         if self.shape == "hexagon" and not isinstance(self.size, float):
-            raise ValueError("size: a hexagon takes one number, its circumradius")
+            raise _KeyError("size", "a hexagon takes one number, its circumradius")
         if self.shape == "box" and isinstance(self.size, float):
-            raise ValueError("size: a box takes [half_x, half_y]")
+            raise _KeyError("size", "a box takes [half_x, half_y]")
         return self
 
     @property
@@ -195,8 +197,8 @@ class FormationConfig(_Config):
     graph: Literal["complete", "rigid"] = "complete"
     gain: Positive = 10.0
     v_max: Positive = 0.15
-    transport_gain: Positive = 0.3
-    transport_speed: Positive = 0.06
+    transport_gain: Positive = 0.6
+    transport_speed: Positive = 0.08
     cage_gap: NonNegative = 0.01
 
 
@@ -291,7 +293,11 @@ class Scenario(_Config):
 
 
 class _KeyError(ValueError):
-    """A consistency error that belongs to a key other than the model being validated."""
+    """A consistency error that belongs to a key other than the model being validated.
+
+    ``key`` is relative to the model whose validator raises it (a top-level check names the
+    full dotted key).
+    """
 
     def __init__(self, key: str, reason: str) -> None:
         super().__init__(f"{key}: {reason}")
@@ -304,22 +310,42 @@ def _dist(a: tuple[float, float] | Point, b: tuple[float, float] | Point) -> flo
 
 
 def _describe(error: ValidationError) -> tuple[str, str]:
-    """The first pydantic error as (dotted key, reason)."""
-    first = error.errors()[0]
-    loc = [str(part) for part in first["loc"]]
-    # Union members ("RegionStart", "tuple[...]") are noise in a key path.
-    loc = [part for part in loc if not (part[:1].isupper() or "[" in part)]
+    """The most telling pydantic error as (dotted key, reason).
+
+    A union (``robots.start``, ``payload.size``) reports one error per member; the member that
+    got furthest into the input (longest location, not a missing or unknown key of a member the
+    input was not meant for) is the one the author meant.
+    """
+
+    models = {cls.__name__ for cls in _Config.__subclasses__()}
+
+    def member(part: object) -> bool:
+        # Union members ("RegionStart", "tuple[...]") are noise in a key path.
+        return str(part) in models or "[" in str(part)
+
+    def rank(e: Any) -> tuple[bool, int]:
+        in_union = any(member(part) for part in e["loc"])
+        structural = in_union and e["type"] in ("missing", "extra_forbidden")
+        return (not structural, len(e["loc"]))
+
+    first = max(error.errors(), key=rank)
+    loc = [str(part) for part in first["loc"] if not member(part)]
     ctx = first.get("ctx") or {}
     inner = ctx.get("error")
     if isinstance(inner, _KeyError):
-        return inner.key, inner.reason
+        return ".".join([*loc, inner.key]), inner.reason
     msg = str(inner) if inner is not None else first["msg"]
     msg = msg.removeprefix("Value error, ")
     if first["type"] == "extra_forbidden":
         msg = "unknown key"
     elif first["type"] == "missing":
         msg = "required key is missing"
-    elif "input" in first and first["type"] not in ("model_type",):
+    elif (
+        "input" in first
+        and first["type"] not in ("model_type",)
+        and "(got " not in msg
+        and not isinstance(first["input"], dict)
+    ):
         msg = f"{msg} (got {first['input']!r})"
     return ".".join(loc) or "(top level)", msg
 

@@ -1,0 +1,80 @@
+"""Shared fixtures: repository paths, scenario dicts and small MuJoCo helpers."""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+import pytest
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+MODELS = REPO / "models"
+SCENARIOS = REPO / "scenarios"
+
+
+@pytest.fixture(scope="session")
+def repo() -> Path:
+    return REPO
+
+
+@pytest.fixture(scope="session")
+def models_dir() -> Path:
+    return MODELS
+
+
+@pytest.fixture(scope="session")
+def scenarios_dir() -> Path:
+    return SCENARIOS
+
+
+@pytest.fixture(scope="session")
+def _hexagon_data() -> dict[str, Any]:
+    return yaml.safe_load((SCENARIOS / "hexagon.yaml").read_text())
+
+
+@pytest.fixture
+def hexagon_dict(_hexagon_data: dict[str, Any]) -> dict[str, Any]:
+    """A fresh, mutable copy of scenarios/hexagon.yaml as parsed YAML."""
+    return copy.deepcopy(_hexagon_data)
+
+
+@pytest.fixture
+def scenario_file(tmp_path: Path) -> Callable[[dict[str, Any] | str, str], Path]:
+    """Write a scenario (a dict dumped as YAML, or raw text) into tmp_path; return its path."""
+
+    def write(data: dict[str, Any] | str, name: str = "scenario.yaml") -> Path:
+        path = tmp_path / name
+        path.write_text(data if isinstance(data, str) else yaml.safe_dump(data))
+        return path
+
+    return write
+
+
+def yaw_of(quat: np.ndarray) -> float:
+    """Rotation about z of a [w, x, y, z] quaternion."""
+    w, x, y, z = quat
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+def tilt_deg(quat: np.ndarray) -> float:
+    """Angle (degrees) between a body's z axis and the world's z axis."""
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, quat)
+    return math.degrees(math.acos(float(np.clip(mat[8], -1.0, 1.0))))
+
+
+@pytest.fixture(scope="session")
+def geometry() -> Any:
+    """Small helpers shared by the physics tests (yaw and tilt of a quaternion)."""
+
+    class Geometry:
+        yaw = staticmethod(yaw_of)
+        tilt = staticmethod(tilt_deg)
+
+    return Geometry

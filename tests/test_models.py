@@ -1,0 +1,189 @@
+"""The MJCF files in models/: they compile, simulate stably, and the robot drives as a unicycle.
+
+Wheel radius and axle length are read from the model (wheel geom size, wheel body positions),
+so the kinematic checks test the MJCF against differential-drive kinematics, not numbers typed
+into the test.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+MODEL_FILES = sorted(p.name for p in (Path(__file__).resolve().parents[1] / "models").glob("*.xml"))
+STANDALONE = ["arena.xml", "goal.xml", "obstacle.xml", "payload_box.xml", "payload_hexagon.xml"]
+
+
+def _warnings(data: mujoco.MjData) -> dict[str, int]:
+    return {
+        mujoco.mjtWarning(i).name: int(data.warning[i].number)
+        for i in range(len(data.warning))
+        if data.warning[i].number
+    }
+
+
+def test_every_model_file_is_covered():
+    # A new file in models/ must be added to the checks below (scene/robot or standalone).
+    assert set(MODEL_FILES) == {*STANDALONE, "robot.xml", "scene.xml"}
+
+
+@pytest.mark.parametrize("name", MODEL_FILES)
+def test_model_compiles_and_one_second_stays_finite(models_dir, name):
+    model = mujoco.MjModel.from_xml_path(str(models_dir / name))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    xpos0 = data.xpos.copy()
+    steps = round(1.0 / model.opt.timestep)
+    mujoco.mj_step(model, data, nstep=steps)
+
+    for field in ("qpos", "qvel", "qacc", "act", "xpos"):
+        assert np.all(np.isfinite(getattr(data, field))), field
+    assert _warnings(data) == {}
+    assert data.time == pytest.approx(steps * model.opt.timestep)
+
+    has_floor = any(model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE)
+    free_bodies = [
+        model.jnt_bodyid[j]
+        for j in range(model.njnt)
+        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE
+    ]
+    if has_floor:
+        # Resting on the floor with zero controls: nothing moves.
+        assert np.max(np.abs(data.xpos - xpos0)) < 1e-3
+        assert np.max(np.abs(data.qvel), initial=0.0) < 1e-3
+    for body in free_bodies if not has_floor else []:
+        # Nothing to stand on: a free body falls at g (semi-implicit Euler, 1/N error).
+        g = -model.opt.gravity[2]
+        drop = xpos0[body, 2] - data.xpos[body, 2]
+        assert drop == pytest.approx(0.5 * g * data.time**2, rel=0.01)
+        assert np.allclose(data.xpos[body, :2], xpos0[body, :2], atol=1e-9)
+
+
+def test_scene_xml_includes_the_robot_on_a_floor(models_dir):
+    scene = mujoco.MjModel.from_xml_path(str(models_dir / "scene.xml"))
+    robot = mujoco.MjModel.from_xml_path(str(models_dir / "robot.xml"))
+    assert scene.nu == robot.nu == 2
+    assert scene.nbody == robot.nbody
+    assert mujoco.mj_name2id(scene, mujoco.mjtObj.mjOBJ_GEOM, "floor") >= 0
+    for name in ("left", "right"):
+        assert mujoco.mj_name2id(scene, mujoco.mjtObj.mjOBJ_ACTUATOR, name) >= 0
+    # The included robot keeps the robot file's physics options.
+    assert scene.opt.timestep == robot.opt.timestep
+    assert scene.opt.integrator == robot.opt.integrator
+    assert scene.opt.cone == robot.opt.cone
+
+
+def _robot_geometry(model: mujoco.MjModel) -> tuple[float, float, float]:
+    """(wheel radius, axle length, wheel speed limit) read from the compiled model."""
+    geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "left_wheel")
+    left = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "left_wheel")
+    right = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "right_wheel")
+    assert model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_ELLIPSOID
+    # The ellipsoid's two large semi-axes span the rolling plane (the hinge is its local z).
+    radius = float(model.geom_size[geom, 0])
+    assert model.geom_size[geom, 1] == radius
+    axle = float(np.linalg.norm(model.body_pos[left] - model.body_pos[right]))
+    # The wheels touch the floor: the hinge axis sits one radius above the robot's frame.
+    assert model.body_pos[left, 2] == pytest.approx(radius)
+    limit = float(model.actuator_ctrlrange[:, 1].min())
+    return radius, axle, limit
+
+
+@pytest.fixture(scope="module")
+def robot_scene(models_dir):
+    model = mujoco.MjModel.from_xml_path(str(models_dir / "scene.xml"))
+    left = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "left")
+    right = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "right")
+    base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "base")
+    return model, left, right, base
+
+
+def test_robot_geometry_is_gritsbot_scale(robot_scene):
+    model, *_ = robot_scene
+    radius, axle, limit = _robot_geometry(model)
+    # Robotarium GRITSbot: 0.2 m/s top speed from r * phi_max; the model must agree.
+    assert radius * limit == pytest.approx(0.2, rel=1e-6)
+    assert 0.09 < axle < 0.12
+
+
+def _drive(model, left, right, base, phi_left, phi_right, geometry, spin_up=1.0, span=1.0):
+    """Spin up, then measure (distance along the start heading, lateral, yaw rate) over span."""
+    data = mujoco.MjData(model)
+    data.ctrl[left], data.ctrl[right] = phi_left, phi_right
+    dt = model.opt.timestep
+    mujoco.mj_step(model, data, nstep=round(spin_up / dt))
+    p0 = data.xpos[base, :2].copy()
+    yaw0 = geometry.yaw(data.xquat[base])
+    heading = np.array([math.cos(yaw0), math.sin(yaw0)])
+    yaws = [yaw0]
+    for _ in range(round(span / dt)):
+        mujoco.mj_step(model, data)
+        yaws.append(geometry.yaw(data.xquat[base]))
+    elapsed = round(span / dt) * dt
+    step = data.xpos[base, :2] - p0
+    along = float(step @ heading)
+    lateral = float(abs(step[0] * heading[1] - step[1] * heading[0]))
+    yaw_rate = float(np.unwrap(yaws)[-1] - yaws[0]) / elapsed
+    return along / elapsed, lateral, yaw_rate, data
+
+
+@pytest.mark.parametrize("fraction", [0.4, 1.0])
+def test_equal_wheel_speeds_drive_straight_at_r_phi(robot_scene, geometry, fraction):
+    model, left, right, base = robot_scene
+    radius, _, limit = _robot_geometry(model)
+    phi = fraction * limit  # 1.0: the 12.5 rad/s limit
+    for sign in (1.0, -1.0):
+        speed, lateral, yaw_rate, data = _drive(
+            model, left, right, base, sign * phi, sign * phi, geometry
+        )
+        ratio = speed / (sign * radius * phi)
+        print(f"phi={sign * phi:+.2f} rad/s: speed/(r phi) = {ratio:.4f}")
+        assert ratio == pytest.approx(1.0, abs=0.05)
+        assert lateral < 0.005 * abs(speed) + 1e-4
+        assert abs(yaw_rate) < 0.01
+        # The wheels turn at the commanded speed (velocity servo at steady state).
+        wheels = data.qvel[model.jnt_dofadr[model.actuator_trnid[[left, right], 0]]]
+        assert wheels == pytest.approx([sign * phi, sign * phi], rel=0.01)
+
+
+@pytest.mark.parametrize("fraction", [0.4, 1.0])
+def test_opposite_wheel_speeds_spin_in_place_at_2_r_phi_over_l(robot_scene, geometry, fraction):
+    model, left, right, base = robot_scene
+    radius, axle, limit = _robot_geometry(model)
+    phi = fraction * limit
+    # Unicycle: omega = r (phi_right - phi_left) / l, so left forward turns clockwise.
+    speed, _, yaw_rate, data = _drive(model, left, right, base, phi, -phi, geometry)
+    expected = -2 * radius * phi / axle
+    ratio = yaw_rate / expected
+    print(f"phi={phi:.2f} rad/s: yaw rate/(2 r phi / l) = {ratio:.4f}")
+    assert ratio == pytest.approx(1.0, abs=0.10)
+    # In place: the centre stays put.
+    assert abs(speed) < 0.002
+    assert np.linalg.norm(data.xpos[base, :2]) < 0.01
+
+
+def test_wheel_servo_keeps_wheels_within_limit_and_robot_on_its_wheels(robot_scene, geometry):
+    """Full-speed start, reversal and stop: no wheel overspeed, no hopping, no tipping."""
+    model, left, right, base = robot_scene
+    _, _, limit = _robot_geometry(model)
+    wheel_dofs = model.jnt_dofadr[model.actuator_trnid[[left, right], 0]]
+    root_dof = model.jnt_dofadr[model.body_jntadr[base]]
+    data = mujoco.MjData(model)
+    dt = model.opt.timestep
+    fastest = highest = steepest = 0.0
+    for ctrl in ([limit, limit], [-limit, -limit], [0.0, 0.0], [limit, -limit], [0.0, 0.0]):
+        data.ctrl[[left, right]] = ctrl
+        for _ in range(round(0.5 / dt)):
+            mujoco.mj_step(model, data)
+            fastest = max(fastest, float(np.abs(data.qvel[wheel_dofs]).max()))
+            highest = max(highest, abs(float(data.qvel[root_dof + 2])))
+            steepest = max(steepest, geometry.tilt(data.xquat[base]))
+    print(f"max wheel speed {fastest:.2f} rad/s, max |vz| {highest:.4f} m/s, tilt {steepest:.2f}")
+    assert fastest <= 1.05 * limit
+    assert highest < 0.03
+    assert steepest < 1.0
+    assert np.all(np.isfinite(data.qpos))
