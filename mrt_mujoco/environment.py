@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 from dm_control import mujoco as dm_mujoco
+from dm_control.mujoco import wrapper
 from dm_control.rl import control
 from dm_env import specs
 
@@ -35,27 +36,43 @@ class Contacts:
     robot_robot: bool
     robot_obstacle: bool
     payload_obstacle: bool
-    robot_payload: int  # number of robots touching the payload
+    robot_payload: bool
 
 
-def classify_contacts(data: mujoco.MjData, index: SceneIndex) -> Contacts:
-    """Classify the active contacts by the bodies they join (vectorised over contacts)."""
+NO_CONTACTS = Contacts(False, False, False, False)
+# Geom kinds for contact classification.
+OTHER, ROBOT, OBSTACLE, PAYLOAD = range(4)
+
+
+def geom_kinds(model_ngeom: int, index: SceneIndex) -> np.ndarray:
+    """Kind of every geom: robot, obstacle, payload or other (floor, walls, goal)."""
+    kind = np.full(model_ngeom, OTHER, dtype=np.int8)
+    kind[index.geom_robot >= 0] = ROBOT
+    kind[index.obstacle_geoms] = OBSTACLE
+    kind[index.payload_geom] = PAYLOAD
+    return kind
+
+
+def classify_contacts(data: mujoco.MjData, kinds: np.ndarray) -> Contacts:
+    """Classify the active contacts by the kinds of geoms they join (vectorised).
+
+    Geoms of one robot never touch each other (MuJoCo excludes parent-child pairs and geoms
+    of one body), so a robot-robot contact is always between two robots.
+    """
     n = data.ncon
     if n == 0:
-        return Contacts(False, False, False, 0)
-    geoms = data.contact.geom[:n]
-    owner = index.geom_robot[geoms]  # (n, 2) robot index or -1
-    is_obstacle = np.isin(geoms, index.obstacle_geoms)
-    is_payload = geoms == index.payload_geom
-    robot = owner >= 0
-    robot_robot = bool(np.any(robot[:, 0] & robot[:, 1] & (owner[:, 0] != owner[:, 1])))
-    robot_obstacle = bool(np.any((robot[:, 0] & is_obstacle[:, 1]) | (robot[:, 1] & is_obstacle[:, 0])))
-    payload_obstacle = bool(
-        np.any((is_payload[:, 0] & is_obstacle[:, 1]) | (is_payload[:, 1] & is_obstacle[:, 0]))
+        return NO_CONTACTS
+    k = kinds[data.contact.geom[:n]]
+    pair = np.zeros(16, dtype=bool)
+    pair[k[:, 0] * 4 + k[:, 1]] = True
+    pair = pair.reshape(4, 4)
+    pair = pair | pair.T
+    return Contacts(
+        robot_robot=bool(pair[ROBOT, ROBOT]),
+        robot_obstacle=bool(pair[ROBOT, OBSTACLE]),
+        payload_obstacle=bool(pair[PAYLOAD, OBSTACLE]),
+        robot_payload=bool(pair[ROBOT, PAYLOAD]),
     )
-    touching = np.concatenate([owner[is_payload[:, 1], 0], owner[is_payload[:, 0], 1]])
-    robot_payload = int(np.unique(touching[touching >= 0]).size)
-    return Contacts(robot_robot, robot_obstacle, payload_obstacle, robot_payload)
 
 
 class TransportTask(control.Task):
@@ -70,13 +87,14 @@ class TransportTask(control.Task):
             [[*o.position, o.radius] for o in scenario.obstacles], dtype=float
         ).reshape(-1, 3)
         self._actuators = index.wheel_actuator_order
-        self.contacts = Contacts(False, False, False, 0)
+        self._kinds = geom_kinds(index.geom_robot.size, index)
+        self.contacts = NO_CONTACTS
 
     def initialize_episode(self, physics: dm_mujoco.Physics) -> None:
         # The robots' and the payload's start poses are the model's qpos0 (set when composing
         # the scene), so a reset to the model's defaults is the whole initial state.
         physics.data.ctrl[:] = 0.0
-        self.contacts = Contacts(False, False, False, 0)
+        self.contacts = NO_CONTACTS
 
     def action_spec(self, physics: dm_mujoco.Physics) -> specs.BoundedArray:
         n = self._actuators.size
@@ -93,7 +111,7 @@ class TransportTask(control.Task):
         physics.data.ctrl[self._actuators] = action
 
     def after_step(self, physics: dm_mujoco.Physics) -> None:
-        self.contacts = classify_contacts(physics.data, self._index)
+        self.contacts = classify_contacts(physics.data, self._kinds)
 
     def get_observation(self, physics: dm_mujoco.Physics) -> collections.OrderedDict:
         d = physics.data
@@ -145,7 +163,7 @@ class TransportEnvironment:
 def make_environment(scenario: Scenario, poses: np.ndarray | None = None) -> TransportEnvironment:
     """Compose the scenario's scene and wrap it as a dm_env environment."""
     scene = build_scene(scenario, poses)
-    physics = dm_mujoco.Physics.from_model(scene.model)
+    physics = dm_mujoco.Physics.from_model(wrapper.MjModel(scene.model))
     task = TransportTask(scenario, scene.index)
     env = control.Environment(
         physics,

@@ -74,13 +74,16 @@ def run_mission(
     monitor = Monitor(scenario)
     recorder = None
     if record and out_dir is not None:
-        recorder = Recorder(Path(out_dir) / "recording.rrd", tenv.scene.model, tenv.scene.index,
-                            scenario)
+        recorder = Recorder(
+            Path(out_dir) / "recording.rrd", tenv.scene.model, tenv.scene.index, scenario
+        )
     dt = scenario.sim.substeps * scenario.sim.timestep
     rest_height = scenario.payload.height / 2
     interrupted = False
     bar = tqdm(
-        total=round(scenario.sim.time_limit, 1), unit="sim s", disable=not progress,
+        total=round(scenario.sim.time_limit, 1),
+        unit="sim s",
+        disable=not progress,
         bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}, {rate_fmt}{postfix}]",
     )
     shown_mode = None
@@ -106,13 +109,22 @@ def run_mission(
                 break
             obs = ts.observation
             monitor.update(
-                obs["robot_poses"], obs["payload_pose"][:2], step.mode,
-                step.measures.formation_error, action, task.contacts,
+                obs["robot_poses"],
+                obs["payload_pose"][:2],
+                step.mode,
+                step.measures.formation_error,
+                action,
+                step.saturated,
+                task.contacts,
             )
             if recorder is not None:
                 recorder.append(
-                    physics.data, obs["robot_poses"][:, 2], step.heading_desired,
-                    step.measures.formation_error, obs["payload_pose"][:2], action,
+                    physics.data,
+                    obs["robot_poses"][:, 2],
+                    step.heading_desired,
+                    step.measures.formation_error,
+                    obs["payload_pose"][:2],
+                    action,
                     step.mode.label,
                 )
             if on_step is not None:
@@ -124,7 +136,8 @@ def run_mission(
                 break
             if ts.last():
                 policy.state = supervisor.fail(
-                    policy.state, float(obs["time"]),
+                    policy.state,
+                    float(obs["time"]),
                     f"time limit of {scenario.sim.time_limit:g} s reached in {step.mode.label}",
                 )
                 break

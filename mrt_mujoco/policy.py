@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mrt_mujoco import drive, formation, pid, potential_fields, supervisor
+from mrt_mujoco import drive, formation, local_minima, pid, potential_fields, supervisor
 from mrt_mujoco.safety_filter import SafetyFilter
 from mrt_mujoco.scenario import (
     AXLE_LENGTH,
@@ -24,12 +24,13 @@ from mrt_mujoco.scenario import (
 )
 from mrt_mujoco.supervisor import Measures, Mode
 
+# How near its staging point (m) a robot must come before it closes in on its slot.
+STAGING_TOLERANCE = 0.05
+
 
 def cage_radius(scenario: Scenario) -> float:
     """Radius of the ring of robot centres around the payload: touching, plus a small gap."""
-    return (
-        scenario.payload.circumradius + ROBOT_RADIUS + scenario.controller.formation.cage_gap
-    )
+    return scenario.payload.circumradius + ROBOT_RADIUS + scenario.controller.formation.cage_gap
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,7 @@ class Step:
     measures: Measures
     heading_desired: np.ndarray  # (N,) rad; NaN where a robot has no desired heading
     wheel_speeds: np.ndarray  # (N, 2) commanded [left, right], rad/s
+    saturated: bool  # some robot asked for more than its wheels can do, and was scaled down
     filter_active: bool
 
 
@@ -52,6 +54,12 @@ class SeedPolicy:
         self._c = c
         self.n = scenario.robots.count
         self._radius = cage_radius(scenario)
+        self._staging_radius = (
+            scenario.payload.circumradius
+            + ROBOT_RADIUS
+            + c.fields.payload_range
+            + STAGING_TOLERANCE
+        )
         self._obstacle_xy = np.array([o.position for o in scenario.obstacles]).reshape(-1, 2)
         self._obstacle_r = np.array([o.radius for o in scenario.obstacles])
         self._goal = np.asarray(scenario.goal.position, dtype=float)
@@ -78,6 +86,9 @@ class SeedPolicy:
         self._assignment: np.ndarray | None = None
         self._desired: np.ndarray | None = None
         self._holding = np.zeros(self.n, dtype=bool)
+        self._closing = np.zeros(self.n, dtype=bool)
+        self._progress: local_minima.ProgressState | None = None
+        self.escaping = np.zeros(self.n, dtype=bool)
         self.last: Step | None = None
 
     @property
@@ -117,7 +128,7 @@ class SeedPolicy:
         )
         mode = self.state.mode
         if mode is Mode.APPROACH:
-            v, w, heading = self._approach(xy, theta, slots, payload)
+            v, w, heading = self._approach(xy, theta, slots, payload, measures.time)
         elif mode in (Mode.FORMATION, Mode.TRANSPORT):
             u = formation.formation_velocity(
                 xy, self._adjacency, self._desired, self._c.formation.gain, self._c.formation.v_max
@@ -131,31 +142,54 @@ class SeedPolicy:
                     self._c.formation.transport_gain,
                     self._c.formation.transport_speed,
                 )
-            heading = np.where(np.linalg.norm(u, axis=1) > 1e-4, np.arctan2(u[:, 1], u[:, 0]), np.nan)
+            heading = np.where(
+                np.linalg.norm(u, axis=1) > 1e-4, np.arctan2(u[:, 1], u[:, 0]), np.nan
+            )
             v, w = drive.si_to_unicycle(u, theta, self._c.drive.projection_distance)
         else:
             v = w = np.zeros(self.n)
             heading = np.full(self.n, np.nan)
         v, w, active = self._safe(xy, theta, v, w)
         wheels = drive.unicycle_to_wheels(v, w, WHEEL_RADIUS, AXLE_LENGTH, MAX_WHEEL_SPEED)
-        self.last = Step(mode, measures, heading, wheels, active)
+        exceeded = drive.wheel_commands_exceed(v, w, WHEEL_RADIUS, AXLE_LENGTH, MAX_WHEEL_SPEED)
+        self.last = Step(mode, measures, heading, wheels, bool(np.any(exceeded)), active)
         return wheels.reshape(-1)
 
     def _approach(
-        self, xy: np.ndarray, theta: np.ndarray, slots: np.ndarray, payload: np.ndarray
+        self,
+        xy: np.ndarray,
+        theta: np.ndarray,
+        slots: np.ndarray,
+        payload: np.ndarray,
+        time: float,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Potential fields (eq. 1-8) and the heading PID; arrived robots hold still."""
+        """Potential fields (eq. 1-8) and the heading PID; arrived robots hold still.
+
+        A slot touches the payload, so it lies inside the payload border's sensing range, where
+        the border's push would hold the robot off its slot. Each robot therefore first goes
+        to a staging point on the same ray just outside that range, with the border field on
+        (it keeps robots from cutting through the payload on their way round); from there it
+        closes in radially on its slot with the border field off.
+        """
         c = self._c
+        rel = slots - payload[:2]
+        staging = slots + rel * (self._staging_radius / self._radius - 1.0)
+        was_closing = self._closing
+        self._closing = was_closing | (np.linalg.norm(xy - staging, axis=1) < STAGING_TOLERANCE)
+        target = np.where(self._closing[:, None], slots, staging)
+        force_escape = self._escape(xy, target, time, self._closing & ~was_closing)
         force = potential_fields.approach_force(
             xy,
-            slots,
+            target,
             self._obstacle_xy,
             self._obstacle_r,
             payload[:2],
             self.scenario.payload.circumradius,
             ROBOT_RADIUS,
             c.fields,
+            payload_border=np.where(self._closing, 0.0, 1.0),
         )
+        force = force + force_escape
         heading = np.arctan2(force[:, 1], force[:, 0])
         omega, self._pid = pid.heading_pid(heading, theta, self._pid, c.pid, self._dt)
         error = pid.wrap_angle(heading - theta)
@@ -173,6 +207,29 @@ class SeedPolicy:
                 started=self._pid.started,
             )
         return v, omega, heading
+
+    def _escape(
+        self, xy: np.ndarray, target: np.ndarray, time: float, retargeted: np.ndarray
+    ) -> np.ndarray:
+        """Tangential escape force for robots stuck in a local minimum (local_minima.py)."""
+        cfg = self._c.escape
+        if not cfg.enabled:
+            return np.zeros_like(xy)
+        dist = np.linalg.norm(xy - target, axis=1)
+        if self._progress is None:
+            self._progress = local_minima.ProgressState.start(dist, time)
+        elif np.any(retargeted):
+            fresh = local_minima.ProgressState.start(dist, time)
+            p = self._progress
+            self._progress = local_minima.ProgressState(
+                best=np.where(retargeted, fresh.best, p.best),
+                since=np.where(retargeted, fresh.since, p.since),
+                escape_until=np.where(retargeted, fresh.escape_until, p.escape_until),
+            )
+        self._progress, self.escaping = local_minima.update_progress(
+            self._progress, dist, time, cfg
+        )
+        return local_minima.escape_force(xy, target, self._obstacle_xy, self.escaping, cfg.gain)
 
     def _safe(
         self, xy: np.ndarray, theta: np.ndarray, v: np.ndarray, w: np.ndarray

@@ -181,6 +181,7 @@ def approach_potential(
     payload_radius: float,
     robot_radius: float,
     fields: FieldConfig,
+    payload_border: np.ndarray | float = 1.0,
 ) -> np.ndarray:
     """Total approach-mode potential of each robot (sum of the terms of eq. 7-8), (N,).
 
@@ -196,6 +197,8 @@ def approach_potential(
         payload_radius: payload circumradius (m).
         robot_radius: robot radius (m).
         fields: gains and sensing ranges.
+        payload_border: per-robot weight (N,) of the payload-border term: 0 for a robot
+            closing in radially on its slot, which lies inside the border's sensing range.
     """
     radii = np.asarray(obstacle_radii, dtype=float).reshape(-1) + robot_radius
     return (
@@ -204,7 +207,8 @@ def approach_potential(
             p, obstacle_centers, radii, fields.k_obstacle, fields.obstacle_range
         )
         + robot_repulsion_potential(p, fields.k_robot, fields.robot_range, 2.0 * robot_radius)
-        + disc_repulsion_potential(
+        + np.asarray(payload_border)
+        * disc_repulsion_potential(
             p,
             _payload_disc(payload_center),
             np.array([payload_radius + robot_radius]),
@@ -223,6 +227,7 @@ def approach_force(
     payload_radius: float,
     robot_radius: float,
     fields: FieldConfig,
+    payload_border: np.ndarray | float = 1.0,
 ) -> np.ndarray:
     """Total approach-mode force on each robot (eq. 7-8), (N, 2).
 
@@ -234,7 +239,8 @@ def approach_force(
         attractive_force(p, slots, fields.k_attract)
         + disc_repulsion_force(p, obstacle_centers, radii, fields.k_obstacle, fields.obstacle_range)
         + robot_repulsion_force(p, fields.k_robot, fields.robot_range, 2.0 * robot_radius)
-        + disc_repulsion_force(
+        + np.reshape(payload_border, (-1, 1))
+        * disc_repulsion_force(
             p,
             _payload_disc(payload_center),
             np.array([payload_radius + robot_radius]),

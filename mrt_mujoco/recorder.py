@@ -46,15 +46,20 @@ def geom_archetype(model: mujoco.MjModel, g: int) -> rr.AsComponents | None:
     if t == G.mjGEOM_BOX:
         return rr.Boxes3D(half_sizes=[size], colors=[color], fill_mode="solid")
     if t == G.mjGEOM_CYLINDER:
-        return rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=[color],
-                              fill_mode="solid")
+        return rr.Cylinders3D(
+            lengths=[2 * size[1]], radii=[size[0]], colors=[color], fill_mode="solid"
+        )
     if t == G.mjGEOM_SPHERE:
         return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[color], fill_mode="solid")
     if t == G.mjGEOM_ELLIPSOID:
         return rr.Ellipsoids3D(half_sizes=[size], colors=[color], fill_mode="solid")
     if t == G.mjGEOM_PLANE:
-        return rr.Boxes3D(half_sizes=[[size[0], size[1], 0.0005]], centers=[[0, 0, -0.0005]],
-                          colors=[color], fill_mode="solid")
+        return rr.Boxes3D(
+            half_sizes=[[size[0], size[1], 0.0005]],
+            centers=[[0, 0, -0.0005]],
+            colors=[color],
+            fill_mode="solid",
+        )
     if t == G.mjGEOM_MESH:
         m = model.geom_dataid[g]
         v0, nv = model.mesh_vertadr[m], model.mesh_vertnum[m]
@@ -121,13 +126,16 @@ class Recorder:
                     rr.Transform3D(translation=data.xpos[b], quaternion=_xyzw(data.xquat[b])),
                     static=True,
                 )
-        rec.log("plots/wheels/limit", rr.SeriesLines(colors=[[200, 0, 0]], names=["limit"]),
-                static=True)
+        rec.log(
+            "plots/wheels/limit", rr.SeriesLines(colors=[[200, 0, 0]], names=["limit"]), static=True
+        )
         for i in range(self._n):
-            rec.log(f"plots/heading/r{i}/desired", rr.SeriesLines(names=[f"r{i} desired"]),
-                    static=True)
-            rec.log(f"plots/heading/r{i}/actual", rr.SeriesLines(names=[f"r{i} actual"]),
-                    static=True)
+            rec.log(
+                f"plots/heading/r{i}/desired", rr.SeriesLines(names=[f"r{i} desired"]), static=True
+            )
+            rec.log(
+                f"plots/heading/r{i}/actual", rr.SeriesLines(names=[f"r{i} actual"]), static=True
+            )
 
     def append(
         self,

@@ -3,6 +3,10 @@
 Every count is the number of control steps at which the thing happened. "Too close" and
 "outside boundaries" are the Robotarium's definitions (shared/reference/robotarium.md):
 centres offset 0.025 m along the heading closer than 0.135 m; a centre outside the arena.
+"Actuator limit" counts steps at which a staged wheel command (the action sent to the
+motors) exceeded 12.5 rad/s, as the Robotarium checks what is staged before it clips. The
+seed policy scales its own wheel commands to the limit (keeping their ratio); how often it had
+to is ``wheel_saturated_steps``.
 """
 
 from __future__ import annotations
@@ -17,6 +21,8 @@ from mrt_mujoco.supervisor import Mode
 
 TOO_CLOSE_OFFSET = 0.025
 TOO_CLOSE_DISTANCE = 0.135
+# A command exactly at the limit is not over it (rounding of the ratio-keeping scaling).
+STAGED_LIMIT = MAX_WHEEL_SPEED * (1 + 1e-9)
 COUNT_KEYS = (
     "robots_too_close",
     "outside_boundaries",
@@ -51,6 +57,7 @@ class Monitor:
     min_robot_obstacle: float = float("inf")
     max_formation_error: float = 0.0
     caged_steps: int = 0
+    saturated_steps: int = 0
     transport_steps: int = 0
     path_length: float = 0.0
     _last_payload: np.ndarray | None = None
@@ -69,7 +76,8 @@ class Monitor:
         payload_xy: np.ndarray,
         mode: Mode,
         formation_error: float,
-        wheel_commands: np.ndarray,
+        action: np.ndarray,
+        saturated: bool,
         contacts: Contacts,
     ) -> None:
         xy, th = robot_poses[:, :2], robot_poses[:, 2]
@@ -81,7 +89,8 @@ class Monitor:
             centre = np.linalg.norm(xy[i] - xy[j], axis=1)
             self.min_robot_robot = min(self.min_robot_robot, float(centre.min()))
         self.counts["outside_boundaries"] += int(np.any(np.abs(xy) > self._half))
-        self.counts["actuator_limit"] += int(np.any(np.abs(wheel_commands) > MAX_WHEEL_SPEED))
+        self.counts["actuator_limit"] += int(np.any(np.abs(action) > STAGED_LIMIT))
+        self.saturated_steps += int(saturated)
         self.counts["robot_robot_contacts"] += int(contacts.robot_robot)
         self.counts["robot_obstacle_contacts"] += int(contacts.robot_obstacle)
         self.counts["payload_obstacle_contacts"] += int(contacts.payload_obstacle)
@@ -103,6 +112,7 @@ class Monitor:
 
     def summary(self, dt: float) -> dict:
         """The report's measured fields (without the run's identity and timing)."""
+
         def phase(mode: Mode) -> float:
             return round(self.phase_steps.get(mode, 0) * dt, 3)
 
@@ -114,6 +124,7 @@ class Monitor:
                 "transport": phase(Mode.TRANSPORT),
             },
             "counts": dict(self.counts),
+            "wheel_saturated_steps": self.saturated_steps,
             "min_robot_robot_distance_m": _finite_or_none(self.min_robot_robot),
             "min_robot_obstacle_distance_m": _finite_or_none(self.min_robot_obstacle),
             "max_formation_error_m": round(self.max_formation_error, 4),
@@ -154,7 +165,6 @@ def robotarium_summary(report: dict) -> str:
         f"of transport",
         f"Payload: {report['payload_final_error_m']:.3f} m from the goal after "
         f"{report['payload_path_length_m']:.2f} m of travel",
-        "Result: "
-        + ("DELIVERED" if report["success"] else f"FAILED ({report.get('reason', '')})"),
+        "Result: " + ("DELIVERED" if report["success"] else f"FAILED ({report.get('reason', '')})"),
     ]
     return "\n".join(lines)

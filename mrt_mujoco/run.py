@@ -24,8 +24,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--seed", type=int, help="seed for the random starts (overrides the file)")
     parser.add_argument("--no-record", action="store_true", help="do not write recording.rrd")
     parser.add_argument("--time-limit", type=float, help="simulated seconds before giving up")
-    parser.add_argument("--viewer", action="store_true",
-                        help="watch in the MuJoCo passive viewer (needs a display)")
+    parser.add_argument(
+        "--viewer", action="store_true", help="watch in the MuJoCo passive viewer (needs a display)"
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser.parse_args(argv)
 
@@ -34,11 +35,12 @@ def _viewer_hook(args: argparse.Namespace):
     """A per-step callback that syncs a passive viewer, or None (said clearly) without one."""
     if not args.viewer:
         return None, None
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) and sys.platform.startswith(
-        "linux"
-    ):
-        print("--viewer: no display found (DISPLAY is not set); running without the viewer.",
-              file=sys.stderr)
+    has_display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    if sys.platform.startswith("linux") and not has_display:
+        print(
+            "--viewer: no display found (DISPLAY is not set); running without the viewer.",
+            file=sys.stderr,
+        )
         return None, None
     import mujoco.viewer
 
@@ -76,8 +78,9 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out if args.out is not None else Path("runs") / scenario.name
     sync, close = _viewer_hook(args)
     try:
-        result = run_mission(scenario, out_dir=out, record=not args.no_record,
-                             progress=not args.quiet, on_step=sync)
+        result = run_mission(
+            scenario, out_dir=out, record=not args.no_record, progress=not args.quiet, on_step=sync
+        )
     finally:
         if close is not None:
             close()

@@ -183,6 +183,17 @@ class FieldConfig(_Config):
     payload_range: Positive = 0.12
 
 
+class EscapeConfig(_Config):
+    """Local-minimum escape: a robot stuck for ``window`` s while ``far`` from its target."""
+
+    enabled: bool = True
+    window: Positive = 2.0
+    min_progress: Positive = 0.01
+    far: Positive = 0.08
+    duration: Positive = 3.0
+    gain: Positive = 1.0
+
+
 class DriveConfig(_Config):
     """Unicycle limits and the single-integrator mapping (Robotarium numbers)."""
 
@@ -217,6 +228,7 @@ class SupervisorConfig(_Config):
     slot_tolerance: Positive = 0.03
     formation_tolerance: Positive = 0.02
     rest_speed: Positive = 0.005
+    arrive_fraction: Annotated[Finite, Field(gt=0, le=1)] = 0.4
     approach_time: Positive = 60.0
     formation_time: Positive = 20.0
     transport_time: Positive = 90.0
@@ -225,6 +237,7 @@ class SupervisorConfig(_Config):
 class ControllerConfig(_Config):
     pid: PidConfig = PidConfig()
     fields: FieldConfig = FieldConfig()
+    escape: EscapeConfig = EscapeConfig()
     drive: DriveConfig = DriveConfig()
     formation: FormationConfig = FormationConfig()
     safety: SafetyConfig = SafetyConfig()

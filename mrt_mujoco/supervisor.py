@@ -71,9 +71,11 @@ def advance(
         return SupervisorState(Mode.FORMATION, m.time)
     if mode is Mode.FORMATION and m.formation_error < config.formation_tolerance:
         return SupervisorState(Mode.TRANSPORT, m.time)
+    # The robots keep pushing until the payload is well inside the tolerance
+    # (``arrive_fraction`` of it), so that it does not come to rest on the tolerance's edge.
     if (
         mode is Mode.TRANSPORT
-        and m.payload_error < goal_tolerance
+        and m.payload_error < config.arrive_fraction * goal_tolerance
         and m.payload_speed < config.rest_speed
     ):
         return SupervisorState(Mode.DELIVERED, m.time, "payload at rest within the goal tolerance")

@@ -14,7 +14,7 @@ robots:
     region: [[-1.55, -0.85], [-1.1, 0.85]]
 payload:
   shape: box
-  size: [0.15, 0.1]         # half sizes
+  size: [0.18, 0.12]        # half sizes
   height: 0.08
   mass: 0.3
   friction: 0.3

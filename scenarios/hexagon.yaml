@@ -14,7 +14,7 @@ robots:
     region: [[-1.55, -0.85], [-1.1, 0.85]]
 payload:
   shape: hexagon
-  size: 0.16                # circumradius
+  size: 0.2                 # circumradius
   height: 0.08
   mass: 0.3
   friction: 0.3

@@ -15,21 +15,37 @@ from mrt_mujoco.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 REPORT_KEYS = {
-    "success", "scenario", "seed", "payload_final_error_m", "payload_path_length_m",
-    "sim_time_s", "wall_time_s", "realtime_factor", "phase_times_s", "counts",
-    "min_robot_robot_distance_m", "min_robot_obstacle_distance_m", "max_formation_error_m",
+    "success",
+    "scenario",
+    "seed",
+    "payload_final_error_m",
+    "payload_path_length_m",
+    "sim_time_s",
+    "wall_time_s",
+    "realtime_factor",
+    "phase_times_s",
+    "counts",
+    "min_robot_robot_distance_m",
+    "min_robot_obstacle_distance_m",
+    "max_formation_error_m",
     "caged_fraction",
 }
 ZERO_COUNTS = (
-    "robot_obstacle_contacts", "payload_obstacle_contacts", "robot_robot_contacts",
-    "robots_too_close", "outside_boundaries",
+    "robot_obstacle_contacts",
+    "payload_obstacle_contacts",
+    "robot_robot_contacts",
+    "robots_too_close",
+    "outside_boundaries",
 )
 
 
 def _run_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "mrt_mujoco.run", *args, "--quiet"],
-        cwd=ROOT, capture_output=True, text=True, timeout=600,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
     )
 
 
@@ -74,8 +90,9 @@ def test_thousandfold_payload_mass_fails(tmp_path) -> None:
     heavy.write_text(
         (ROOT / "scenarios/hexagon.yaml").read_text().replace("mass: 0.3", f"mass: {mass}")
     )
-    proc = _run_cli(str(heavy), "--out", str(tmp_path / "heavy"), "--no-record",
-                    "--time-limit", "90")
+    proc = _run_cli(
+        str(heavy), "--out", str(tmp_path / "heavy"), "--no-record", "--time-limit", "90"
+    )
     assert proc.returncode == 1, proc.stdout + proc.stderr
     report = json.loads((tmp_path / "heavy" / "report.json").read_text())
     assert report["success"] is False
@@ -96,9 +113,15 @@ def test_recording_reads_back(hexagon_run) -> None:
     robot = [p for p in rows if "r0" in p and "base" in p and p.startswith("/world/bodies")]
     payload = [p for p in rows if "payload" in p and p.startswith("/world/bodies")]
     assert robot and payload, sorted(rows)
-    for path in (*robot, *payload, "/plots/formation_error", "/plots/payload_distance",
-                 "/plots/heading/r0/desired", "/plots/heading/r5/actual",
-                 "/plots/wheels/r3/left"):
+    for path in (
+        *robot,
+        *payload,
+        "/plots/formation_error",
+        "/plots/payload_distance",
+        "/plots/heading/r0/desired",
+        "/plots/heading/r5/actual",
+        "/plots/wheels/r3/left",
+    ):
         assert rows.get(path) == steps, (path, rows.get(path), steps)
     assert rows.get("/log/mode", 0) >= 3  # approach, formation, transport (and delivered)
 

@@ -1,0 +1,74 @@
+"""Local minima of the potential field: detect a stuck robot and steer it out.
+
+The seed assumes local minima away (section III, "Local minima in Potential Field"): its
+argument needs the attractive gain to dominate, which cannot hold near an obstacle that lies
+exactly between a robot and its slot, where attraction and repulsion cancel. Here a robot
+that has made no progress toward its target for ``window`` seconds while still far from it is
+declared stuck, and a tangential escape field (the repulsive direction turned by 90 degrees,
+toward the side of the target) is added until it makes progress again. The escape field is
+not a gradient: it is the one non-potential term of the approach.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mrt_mujoco.scenario import EscapeConfig
+
+
+@dataclass(frozen=True)
+class ProgressState:
+    """Per robot: best distance to the target so far, when it was reached, escape deadline."""
+
+    best: np.ndarray
+    since: np.ndarray
+    escape_until: np.ndarray
+
+    @classmethod
+    def start(cls, distance: np.ndarray, time: float) -> ProgressState:
+        n = distance.shape[0]
+        return cls(distance.astype(float).copy(), np.full(n, time), np.full(n, -np.inf))
+
+
+def update_progress(
+    state: ProgressState, distance: np.ndarray, time: float, config: EscapeConfig
+) -> tuple[ProgressState, np.ndarray]:
+    """Record progress toward the targets; return the new state and who must escape (N,)."""
+    improved = distance < state.best - config.min_progress
+    best = np.where(improved, distance, state.best)
+    since = np.where(improved, time, state.since)
+    stuck = (time - since > config.window) & (distance > config.far)
+    escape_until = np.where(stuck, time + config.duration, state.escape_until)
+    # Once escaping, a robot gets a fresh window to show progress.
+    since = np.where(stuck, time, since)
+    escaping = (escape_until > time) & (distance > config.far)
+    return ProgressState(best, since, escape_until), escaping
+
+
+def escape_force(
+    p: np.ndarray,
+    targets: np.ndarray,
+    obstacle_centers: np.ndarray,
+    escaping: np.ndarray,
+    gain: float,
+) -> np.ndarray:
+    """Tangential escape force (N, 2) around each escaping robot's nearest obstacle.
+
+    The force is perpendicular to the line from the obstacle to the robot, of magnitude
+    ``gain``, turned toward the side on which the target lies (counter-clockwise when the
+    target is exactly behind the obstacle). Robots not escaping, or with no obstacle, get 0.
+    """
+    out = np.zeros_like(p, dtype=float)
+    if not np.any(escaping) or len(obstacle_centers) == 0:
+        return out
+    rel = p[:, None, :] - np.asarray(obstacle_centers)[None, :, :]
+    nearest = np.argmin(np.einsum("nkd,nkd->nk", rel, rel), axis=1)
+    away = rel[np.arange(p.shape[0]), nearest]
+    away = away / np.maximum(np.linalg.norm(away, axis=1, keepdims=True), 1e-12)
+    tangent = np.column_stack([-away[:, 1], away[:, 0]])  # counter-clockwise
+    to_target = targets - p
+    side = np.sign(np.einsum("nd,nd->n", tangent, to_target))
+    side = np.where(side == 0, 1.0, side)
+    return np.where(escaping[:, None], gain * side[:, None] * tangent, 0.0)
