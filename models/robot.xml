@@ -10,8 +10,6 @@
 <mujoco model="gritsbot">
   <compiler angle="radian"/>
 
-  <option timestep="0.003" integrator="implicitfast" cone="elliptic" impratio="10"/>
-
   <default>
     <default class="gritsbot">
       <!-- armature: the geared motor's reflected rotor inertia. It must dwarf the wheel's own

@@ -2,6 +2,8 @@
 <mujoco model="gritsbot scene">
   <include file="robot.xml"/>
 
+  <option timestep="0.003" integrator="implicitfast" cone="elliptic" impratio="10"/>
+
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
     <global azimuth="120" elevation="-30"/>

@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from mrt_mujoco import supervisor
 from mrt_mujoco.environment import make_environment
-from mrt_mujoco.policy import SeedPolicy
+from mrt_mujoco.policy import SeedPolicy, Step
 from mrt_mujoco.recorder import Recorder
 from mrt_mujoco.report import Monitor
 from mrt_mujoco.scenario import Scenario
@@ -56,7 +56,7 @@ def run_mission(
     out_dir: Path | None = None,
     record: bool = True,
     progress: bool = False,
-    on_step: Callable[[object], None] | None = None,
+    on_step: Callable[[object, Step], None] | None = None,
 ) -> MissionResult:
     """Run the scenario to delivery or failure; write ``report.json`` (and the recording).
 
@@ -65,7 +65,8 @@ def run_mission(
         out_dir: where ``report.json`` and ``recording.rrd`` go; None writes nothing.
         record: write the rerun recording (needs ``out_dir``).
         progress: show a progress bar of simulated time and mode on stderr.
-        on_step: called with the physics after every control step (e.g. a viewer's sync).
+        on_step: called with the physics and the policy's :class:`Step` after every control
+            step (a viewer's sync, a figure's data collection).
     """
     wall0 = time.perf_counter()
     tenv = make_environment(scenario)
@@ -128,7 +129,7 @@ def run_mission(
                     step.mode.label,
                 )
             if on_step is not None:
-                on_step(physics)
+                on_step(physics, step)
             bar.update(dt)
             problem = health_problem(obs, rest_height)
             if problem is not None:

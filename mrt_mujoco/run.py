@@ -46,7 +46,7 @@ def _viewer_hook(args: argparse.Namespace):
 
     state: dict = {}
 
-    def sync(physics) -> None:
+    def sync(physics, _step) -> None:
         if "viewer" not in state:
             state["viewer"] = mujoco.viewer.launch_passive(physics.model.ptr, physics.data.ptr)
         state["viewer"].sync()

@@ -3,7 +3,7 @@
 name: box
 seed: 0
 sim:
-  timestep: 0.003
+  timestep: 0.0055
   control_period: 0.033     # Robotarium control step
   time_limit: 150
 arena:
