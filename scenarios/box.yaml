@@ -16,8 +16,8 @@ payload:
   shape: box
   size: [0.18, 0.12]        # half sizes
   height: 0.08
-  mass: 0.3
-  friction: 0.3
+  mass: 0.25
+  friction: 0.25
   pose: [-0.1, 0.0, 0.0]
 obstacles:
   - {position: [-0.75, 0.5], radius: 0.08}
