@@ -15,14 +15,34 @@ import numpy as np
 _LIMIT_SLACK = 1e-9
 
 
-def _raw_wheels(
+def wheel_speeds(
     v: np.ndarray, w: np.ndarray, wheel_radius: float, axle_length: float
 ) -> np.ndarray:
+    """Unsaturated wheel speeds ``[phi_L, phi_R]`` (N, 2) (rad/s) of unicycle commands.
+
+    ``phi_L = (2v - l w) / (2r)``, ``phi_R = (2v + l w) / (2r)``.
+    """
     v = np.asarray(v, dtype=float)
     w = np.asarray(w, dtype=float)
-    left = (2.0 * v - axle_length * w) / (2.0 * wheel_radius)
-    right = (2.0 * v + axle_length * w) / (2.0 * wheel_radius)
-    return np.stack([left, right], axis=-1)
+    phi = np.empty((*np.broadcast_shapes(v.shape, w.shape), 2))
+    phi[..., 0] = (2.0 * v - axle_length * w) / (2.0 * wheel_radius)
+    phi[..., 1] = (2.0 * v + axle_length * w) / (2.0 * wheel_radius)
+    return phi
+
+
+def saturate_wheels(phi: np.ndarray, max_wheel_speed: float) -> tuple[np.ndarray, np.ndarray]:
+    """Scale both wheels of each robot by one factor so that neither exceeds the limit.
+
+    Keeping the ratio of the two wheels keeps the path's curvature ``w / v``.
+
+    Returns:
+        The saturated speeds (N, 2) and whether each robot's command exceeded the limit (N,)
+        (the Robotarium's actuator-limit check, made before clipping).
+    """
+    peak = np.max(np.abs(phi), axis=-1)
+    exceeded = peak > max_wheel_speed * (1.0 + _LIMIT_SLACK)
+    scale = np.minimum(1.0, max_wheel_speed / np.maximum(peak, 1e-300))
+    return phi * scale[..., None], exceeded
 
 
 def unicycle_to_wheels(
@@ -34,14 +54,10 @@ def unicycle_to_wheels(
 ) -> np.ndarray:
     """Wheel speeds ``[phi_L, phi_R]`` (N, 2) (rad/s) of unicycle commands, saturated.
 
-    ``phi_L = (2v - l w) / (2r)``, ``phi_R = (2v + l w) / (2r)``. When a wheel would exceed
-    ``max_wheel_speed`` both wheels of that robot are scaled by the same factor, which keeps
-    their ratio and so the path's curvature ``w / v``.
+    When a wheel would exceed ``max_wheel_speed`` both wheels of that robot are scaled by the
+    same factor (:func:`saturate_wheels`).
     """
-    phi = _raw_wheels(v, w, wheel_radius, axle_length)
-    peak = np.max(np.abs(phi), axis=-1, keepdims=True)
-    scale = np.minimum(1.0, max_wheel_speed / np.maximum(peak, 1e-300))
-    return phi * scale
+    return saturate_wheels(wheel_speeds(v, w, wheel_radius, axle_length), max_wheel_speed)[0]
 
 
 def wheel_commands_exceed(
@@ -51,12 +67,8 @@ def wheel_commands_exceed(
     axle_length: float,
     max_wheel_speed: float,
 ) -> np.ndarray:
-    """Whether each robot's unsaturated wheel command exceeds the limit, bool (N,).
-
-    This is the Robotarium's actuator-limit check, made before velocities are clipped.
-    """
-    phi = _raw_wheels(v, w, wheel_radius, axle_length)
-    return np.max(np.abs(phi), axis=-1) > max_wheel_speed * (1.0 + _LIMIT_SLACK)
+    """Whether each robot's unsaturated wheel command exceeds the limit, bool (N,)."""
+    return saturate_wheels(wheel_speeds(v, w, wheel_radius, axle_length), max_wheel_speed)[1]
 
 
 def wheels_to_unicycle(
@@ -99,10 +111,15 @@ def unicycle_to_si(
     """
     c, s = np.cos(theta), np.sin(theta)
     d = projection_distance
-    return np.stack([c * v - d * s * w, s * v + d * c * w], axis=-1)
+    out = np.empty((*np.broadcast(c, v, w).shape, 2))
+    out[..., 0] = c * v - d * s * w
+    out[..., 1] = s * v + d * c * w
+    return out
 
 
 def lookahead_points(xy: np.ndarray, theta: np.ndarray, projection_distance: float) -> np.ndarray:
     """Points (N, 2) at ``projection_distance`` ahead of each robot along its heading."""
-    heading = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    heading = np.empty((*np.shape(theta), 2))
+    heading[..., 0] = np.cos(theta)
+    heading[..., 1] = np.sin(theta)
     return np.asarray(xy, dtype=float) + projection_distance * heading

@@ -19,6 +19,8 @@ from typing import Literal
 
 import numpy as np
 
+from mrt_mujoco.vectors import clip_norms, norms
+
 GraphKind = Literal["complete", "rigid"]
 
 
@@ -72,7 +74,7 @@ def laplacian(adjacency: np.ndarray) -> np.ndarray:
 def distance_matrix(points: np.ndarray) -> np.ndarray:
     """Pairwise Euclidean distances (n, n) of points (n, 2)."""
     points = np.asarray(points, dtype=float)
-    return np.linalg.norm(points[:, None, :] - points[None, :, :], axis=-1)
+    return norms(points[:, None, :] - points[None, :, :])
 
 
 def regular_polygon(n: int, radius: float) -> np.ndarray:
@@ -91,11 +93,6 @@ def regular_polygon_distances(n: int, radius: float) -> np.ndarray:
     return 2.0 * radius * np.sin(np.pi * k / n)
 
 
-def _clip_norm(u: np.ndarray, v_max: float) -> np.ndarray:
-    norm = np.linalg.norm(u, axis=-1, keepdims=True)
-    return u * np.minimum(1.0, v_max / np.maximum(norm, 1e-300))
-
-
 def formation_velocity(
     p: np.ndarray, adjacency: np.ndarray, desired: np.ndarray, gain: float, v_max: float
 ) -> np.ndarray:
@@ -110,7 +107,7 @@ def formation_velocity(
         np.sum(diff**2, axis=-1) - np.asarray(desired, dtype=float) ** 2
     )
     u = gain * np.einsum("...ij,...ijk->...ik", weight, diff)
-    return _clip_norm(u, v_max)
+    return clip_norms(u, v_max)
 
 
 def formation_potential(p: np.ndarray, adjacency: np.ndarray, desired: np.ndarray) -> float:
@@ -140,7 +137,7 @@ def transport_velocity(
     ``(x_c - x_g) / t_s``, which points away from the goal; this term points toward it.
     """
     u = gain * (np.asarray(goal, dtype=float) - np.asarray(reference, dtype=float))
-    return _clip_norm(u, v_max)
+    return clip_norms(u, v_max)
 
 
 def centroid(p: np.ndarray) -> np.ndarray:

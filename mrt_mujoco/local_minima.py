@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mrt_mujoco.scenario import EscapeConfig
+from mrt_mujoco.vectors import norms
 
 
 @dataclass(frozen=True)
@@ -66,7 +67,7 @@ def escape_force(
     rel = p[:, None, :] - np.asarray(obstacle_centers)[None, :, :]
     nearest = np.argmin(np.einsum("nkd,nkd->nk", rel, rel), axis=1)
     away = rel[np.arange(p.shape[0]), nearest]
-    away = away / np.maximum(np.linalg.norm(away, axis=1, keepdims=True), 1e-12)
+    away = away / np.maximum(norms(away)[:, None], 1e-12)
     tangent = np.column_stack([-away[:, 1], away[:, 0]])  # counter-clockwise
     to_target = targets - p
     side = np.sign(np.einsum("nd,nd->n", tangent, to_target))

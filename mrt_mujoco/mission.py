@@ -166,7 +166,7 @@ def run_mission(
         "wall_time_s": round(wall, 3),
         "realtime_factor": round(sim_time / wall, 2) if wall > 0 else None,
         **monitor.summary(dt),
-        "control_steps": sum(monitor.phase_steps.values()),
+        "control_steps": monitor.steps,
     }
     if recorder is not None:
         report["recording"] = str(recorder.path)

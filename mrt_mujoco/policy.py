@@ -8,6 +8,7 @@ signature (for example a learned one) can replace it.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -23,6 +24,7 @@ from mrt_mujoco.scenario import (
     Scenario,
 )
 from mrt_mujoco.supervisor import Measures, Mode
+from mrt_mujoco.vectors import norms
 
 # How near its staging point (m) a robot must come before it closes in on its slot.
 STAGING_TOLERANCE = 0.05
@@ -118,10 +120,10 @@ class SeedPolicy:
         slots = self.slots(payload)
         measures = Measures(
             time=float(obs["time"]),
-            max_slot_error=float(np.max(np.linalg.norm(xy - slots, axis=1))),
+            max_slot_error=float(np.max(norms(xy - slots))),
             formation_error=formation.formation_error(xy, self._adjacency, self._desired),
-            payload_error=float(np.linalg.norm(payload[:2] - self._goal)),
-            payload_speed=float(np.linalg.norm(obs["payload_velocity"][:2])),
+            payload_error=float(math.dist(payload[:2], self._goal)),
+            payload_speed=float(math.hypot(*obs["payload_velocity"][:2])),
         )
         self.state = supervisor.advance(
             self.state, measures, self._c.supervisor, self.scenario.goal.tolerance
@@ -143,15 +145,16 @@ class SeedPolicy:
                     self._c.formation.transport_speed,
                 )
             heading = np.where(
-                np.linalg.norm(u, axis=1) > 1e-4, np.arctan2(u[:, 1], u[:, 0]), np.nan
+                norms(u) > 1e-4, np.arctan2(u[:, 1], u[:, 0]), np.nan
             )
             v, w = drive.si_to_unicycle(u, theta, self._c.drive.projection_distance)
         else:
             v = w = np.zeros(self.n)
             heading = np.full(self.n, np.nan)
         v, w, active = self._safe(xy, theta, v, w)
-        wheels = drive.unicycle_to_wheels(v, w, WHEEL_RADIUS, AXLE_LENGTH, MAX_WHEEL_SPEED)
-        exceeded = drive.wheel_commands_exceed(v, w, WHEEL_RADIUS, AXLE_LENGTH, MAX_WHEEL_SPEED)
+        wheels, exceeded = drive.saturate_wheels(
+            drive.wheel_speeds(v, w, WHEEL_RADIUS, AXLE_LENGTH), MAX_WHEEL_SPEED
+        )
         self.last = Step(mode, measures, heading, wheels, bool(np.any(exceeded)), active)
         return wheels.reshape(-1)
 
@@ -175,7 +178,7 @@ class SeedPolicy:
         rel = slots - payload[:2]
         staging = slots + rel * (self._staging_radius / self._radius - 1.0)
         was_closing = self._closing
-        self._closing = was_closing | (np.linalg.norm(xy - staging, axis=1) < STAGING_TOLERANCE)
+        self._closing = was_closing | (norms(xy - staging) < STAGING_TOLERANCE)
         target = np.where(self._closing[:, None], slots, staging)
         force_escape = self._escape(xy, target, time, self._closing & ~was_closing)
         force = potential_fields.approach_force(
@@ -193,9 +196,9 @@ class SeedPolicy:
         heading = np.arctan2(force[:, 1], force[:, 0])
         omega, self._pid = pid.heading_pid(heading, theta, self._pid, c.pid, self._dt)
         error = pid.wrap_angle(heading - theta)
-        v = pid.forward_speed(np.linalg.norm(force, axis=1), error, c.drive)
+        v = pid.forward_speed(norms(force), error, c.drive)
         # Hysteresis: arrive at half the slot tolerance, resume beyond the full tolerance.
-        dist = np.linalg.norm(xy - slots, axis=1)
+        dist = norms(xy - slots)
         tol = c.supervisor.slot_tolerance
         self._holding = np.where(self._holding, dist < tol, dist < tol / 2)
         if np.any(self._holding):
@@ -215,7 +218,7 @@ class SeedPolicy:
         cfg = self._c.escape
         if not cfg.enabled:
             return np.zeros_like(xy)
-        dist = np.linalg.norm(xy - target, axis=1)
+        dist = norms(xy - target)
         if self._progress is None:
             self._progress = local_minima.ProgressState.start(dist, time)
         elif np.any(retargeted):

@@ -22,6 +22,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from mrt_mujoco.scenario import FieldConfig
+from mrt_mujoco.vectors import norms
 
 # Smallest clearance (m) used by the repulsive law; closer than this the slope is held.
 CLEARANCE_FLOOR = 1e-3
@@ -93,7 +94,7 @@ def _disc_geometry(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Clearances (N, M) and unit vectors from disc centre to robot (N, M, 2)."""
     diff = p[:, None, :] - np.asarray(centers, dtype=float).reshape(-1, 2)[None, :, :]
-    dist = np.linalg.norm(diff, axis=-1)
+    dist = norms(diff)
     unit = diff / np.maximum(dist, _TINY)[..., None]
     return dist - np.asarray(radii, dtype=float).reshape(-1)[None, :], unit
 
@@ -131,7 +132,7 @@ def disc_repulsion_force(
 def _pair_geometry(p: np.ndarray, contact_distance: float) -> tuple[np.ndarray, np.ndarray]:
     """Pairwise clearances (N, N) with ``inf`` on the diagonal, and unit vectors j -> i."""
     diff = p[:, None, :] - p[None, :, :]
-    dist = np.linalg.norm(diff, axis=-1)
+    dist = norms(diff)
     unit = diff / np.maximum(dist, _TINY)[..., None]
     s = dist - contact_distance
     np.fill_diagonal(s, np.inf)

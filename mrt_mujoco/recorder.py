@@ -8,6 +8,7 @@ recording costs little next to the physics.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import mujoco
@@ -155,7 +156,7 @@ class Recorder:
         self._heading.append(heading.copy())
         self._heading_desired.append(heading_desired.copy())
         self._formation_error.append(formation_error)
-        self._payload_distance.append(float(np.linalg.norm(payload_xy - self._goal)))
+        self._payload_distance.append(math.dist(payload_xy, self._goal))
         self._wheels.append(np.asarray(wheels).reshape(-1).copy())
         if not self._modes or self._modes[-1][1] != mode:
             self._modes.append((t, mode))

@@ -18,6 +18,7 @@ import numpy as np
 from mrt_mujoco.environment import Contacts
 from mrt_mujoco.scenario import MAX_WHEEL_SPEED, ROBOT_RADIUS, Scenario
 from mrt_mujoco.supervisor import Mode
+from mrt_mujoco.vectors import norms
 
 TOO_CLOSE_OFFSET = 0.025
 TOO_CLOSE_DISTANCE = 0.135
@@ -48,27 +49,18 @@ def payload_caged(robot_xy: np.ndarray, point: np.ndarray) -> bool:
 
 @dataclass
 class Monitor:
-    """Accumulates the report's counts and extremes, one control step at a time."""
+    """Collects what the report needs at every control step; the numbers are computed in bulk.
+
+    ``update`` only buffers (a few microseconds a step); :meth:`summary` evaluates the counts
+    and extremes over the whole run with array operations.
+    """
 
     scenario: Scenario
-    counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(COUNT_KEYS, 0))
-    phase_steps: dict[Mode, int] = field(default_factory=dict)
-    min_robot_robot: float = float("inf")
-    min_robot_obstacle: float = float("inf")
-    max_formation_error: float = 0.0
-    caged_steps: int = 0
-    saturated_steps: int = 0
-    transport_steps: int = 0
-    path_length: float = 0.0
-    _last_payload: np.ndarray | None = None
-
-    def __post_init__(self) -> None:
-        n = self.scenario.robots.count
-        self._pairs = np.triu_indices(n, 1)
-        self._obstacles = np.array(
-            [[*o.position, o.radius] for o in self.scenario.obstacles]
-        ).reshape(-1, 3)
-        self._half = np.array(self.scenario.arena.half)
+    _poses: list[np.ndarray] = field(default_factory=list)
+    _payload: list[np.ndarray] = field(default_factory=list)
+    _modes: list[int] = field(default_factory=list)
+    _formation_error: list[float] = field(default_factory=list)
+    _flags: list[tuple[bool, bool, bool, bool, bool, bool]] = field(default_factory=list)
 
     def update(
         self,
@@ -80,62 +72,85 @@ class Monitor:
         saturated: bool,
         contacts: Contacts,
     ) -> None:
-        xy, th = robot_poses[:, :2], robot_poses[:, 2]
-        i, j = self._pairs
-        if i.size:
-            ahead = xy + TOO_CLOSE_OFFSET * np.column_stack([np.cos(th), np.sin(th)])
-            close = np.linalg.norm(ahead[i] - ahead[j], axis=1)
-            self.counts["robots_too_close"] += int(np.any(close < TOO_CLOSE_DISTANCE))
-            centre = np.linalg.norm(xy[i] - xy[j], axis=1)
-            self.min_robot_robot = min(self.min_robot_robot, float(centre.min()))
-        self.counts["outside_boundaries"] += int(np.any(np.abs(xy) > self._half))
-        self.counts["actuator_limit"] += int(np.any(np.abs(action) > STAGED_LIMIT))
-        self.saturated_steps += int(saturated)
-        self.counts["robot_robot_contacts"] += int(contacts.robot_robot)
-        self.counts["robot_obstacle_contacts"] += int(contacts.robot_obstacle)
-        self.counts["payload_obstacle_contacts"] += int(contacts.payload_obstacle)
-        if len(self._obstacles):
-            gap = (
-                np.linalg.norm(xy[:, None, :] - self._obstacles[None, :, :2], axis=2)
-                - self._obstacles[None, :, 2]
-                - ROBOT_RADIUS
+        self._poses.append(robot_poses.copy())
+        self._payload.append(payload_xy.copy())
+        self._modes.append(int(mode))
+        self._formation_error.append(formation_error)
+        self._flags.append(
+            (
+                bool(np.abs(action).max() > STAGED_LIMIT),
+                saturated,
+                contacts.robot_robot,
+                contacts.robot_obstacle,
+                contacts.payload_obstacle,
+                contacts.robot_payload,
             )
-            self.min_robot_obstacle = min(self.min_robot_obstacle, float(gap.min()))
-        self.phase_steps[mode] = self.phase_steps.get(mode, 0) + 1
-        if mode is Mode.TRANSPORT:
-            self.transport_steps += 1
-            self.caged_steps += int(payload_caged(xy, payload_xy))
-            self.max_formation_error = max(self.max_formation_error, formation_error)
-        if self._last_payload is not None:
-            self.path_length += float(np.linalg.norm(payload_xy - self._last_payload))
-        self._last_payload = payload_xy.copy()
+        )
+
+    @property
+    def steps(self) -> int:
+        return len(self._modes)
 
     def summary(self, dt: float) -> dict:
         """The report's measured fields (without the run's identity and timing)."""
+        sc = self.scenario
+        n = sc.robots.count
+        if not self._modes:
+            poses = np.zeros((0, n, 3))
+            payload = np.zeros((0, 2))
+        else:
+            poses = np.stack(self._poses)
+            payload = np.stack(self._payload)
+        modes = np.array(self._modes, dtype=int)
+        flags = np.array(self._flags, dtype=bool).reshape(-1, 6)
+        xy, th = poses[..., :2], poses[..., 2]
+        i, j = np.triu_indices(n, 1)
+        ahead = xy + TOO_CLOSE_OFFSET * np.stack([np.cos(th), np.sin(th)], axis=-1)
+        too_close = (norms(ahead[:, i] - ahead[:, j]) < TOO_CLOSE_DISTANCE).any(axis=1)
+        centre = norms(xy[:, i] - xy[:, j])
+        outside = (np.abs(xy) > np.array(sc.arena.half)).any(axis=(1, 2))
+        obstacles = np.array([[*o.position, o.radius] for o in sc.obstacles]).reshape(-1, 3)
+        clearance = (
+            norms(xy[:, :, None, :] - obstacles[None, None, :, :2])
+            - obstacles[:, 2]
+            - ROBOT_RADIUS
+        )
+        transport = modes == Mode.TRANSPORT
+        caged = [payload_caged(xy[k], payload[k]) for k in np.nonzero(transport)[0]]
+        counts = {
+            "robots_too_close": int(too_close.sum()),
+            "outside_boundaries": int(outside.sum()),
+            "actuator_limit": int(flags[:, 0].sum()),
+            "robot_robot_contacts": int(flags[:, 2].sum()),
+            "robot_obstacle_contacts": int(flags[:, 3].sum()),
+            "payload_obstacle_contacts": int(flags[:, 4].sum()),
+        }
 
         def phase(mode: Mode) -> float:
-            return round(self.phase_steps.get(mode, 0) * dt, 3)
+            return round(int((modes == mode).sum()) * dt, 3)
 
+        formation_error = np.array(self._formation_error)
         return {
-            "payload_path_length_m": round(self.path_length, 4),
+            "payload_path_length_m": round(float(norms(np.diff(payload, axis=0)).sum()), 4),
             "phase_times_s": {
                 "approach": phase(Mode.APPROACH),
                 "formation": phase(Mode.FORMATION),
                 "transport": phase(Mode.TRANSPORT),
             },
-            "counts": dict(self.counts),
-            "wheel_saturated_steps": self.saturated_steps,
-            "min_robot_robot_distance_m": _finite_or_none(self.min_robot_robot),
-            "min_robot_obstacle_distance_m": _finite_or_none(self.min_robot_obstacle),
-            "max_formation_error_m": round(self.max_formation_error, 4),
-            "caged_fraction": (
-                round(self.caged_steps / self.transport_steps, 4) if self.transport_steps else 0.0
+            "counts": counts,
+            "wheel_saturated_steps": int(flags[:, 1].sum()),
+            "robot_payload_contact_steps": int(flags[:, 5].sum()),
+            "min_robot_robot_distance_m": _min_or_none(centre),
+            "min_robot_obstacle_distance_m": _min_or_none(clearance),
+            "max_formation_error_m": (
+                round(float(formation_error[transport].max()), 4) if transport.any() else 0.0
             ),
+            "caged_fraction": round(float(np.mean(caged)), 4) if caged else 0.0,
         }
 
 
-def _finite_or_none(x: float) -> float | None:
-    return round(x, 4) if np.isfinite(x) else None
+def _min_or_none(x: np.ndarray) -> float | None:
+    return round(float(x.min()), 4) if x.size else None
 
 
 def robotarium_summary(report: dict) -> str:

@@ -28,6 +28,7 @@ import numpy as np
 import qpsolvers
 
 from mrt_mujoco.scenario import SafetyConfig
+from mrt_mujoco.vectors import norms
 
 # mink's CollisionAvoidanceLimit bounds the per-step displacement dq = u dt by
 # gain * (d - d_min) / dt, which is 1/dt (30 times) looser than the discrete-time barrier
@@ -216,7 +217,7 @@ class SafetyFilter:
             self.failures += 1
             return np.zeros_like(u)
         # Scaling all velocities by one factor in [0, 1] keeps every barrier row satisfied.
-        peak = float(np.linalg.norm(safe, axis=1).max())
+        peak = float(norms(safe).max())
         if peak > self.v_max:
             safe *= self.v_max / peak
         return safe

@@ -195,10 +195,16 @@ class EscapeConfig(_Config):
 
 
 class DriveConfig(_Config):
-    """Unicycle limits and the single-integrator mapping (Robotarium numbers)."""
+    """Unicycle limits and the single-integrator mapping.
+
+    The Robotarium projects 0.05 m ahead; 0.03 m is used here because the safety filter's
+    hulls are the robot's radius plus this distance, and with 0.05 m six robots caging the
+    payload (0.265 m apart) sit within 2 cm of each other's barrier, which makes the filter
+    intervene on most steps of the formation.
+    """
 
     v_max: Positive = 0.2
-    projection_distance: Positive = 0.05
+    projection_distance: Positive = 0.03
     heading_slowdown: Positive = 1.0
 
 

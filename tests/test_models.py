@@ -71,10 +71,11 @@ def test_scene_xml_includes_the_robot_on_a_floor(models_dir):
     assert mujoco.mj_name2id(scene, mujoco.mjtObj.mjOBJ_GEOM, "floor") >= 0
     for name in ("left", "right"):
         assert mujoco.mj_name2id(scene, mujoco.mjtObj.mjOBJ_ACTUATOR, name) >= 0
-    # The included robot keeps the robot file's physics options.
-    assert scene.opt.timestep == robot.opt.timestep
-    assert scene.opt.integrator == robot.opt.integrator
-    assert scene.opt.cone == robot.opt.cone
+    # Physics options belong to the scene (the composed scene sets its own from the scenario);
+    # the robot file sets none, so attaching it never conflicts with a scene's options.
+    assert scene.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert scene.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+    assert robot.opt.timestep == mujoco.MjModel.from_xml_string("<mujoco/>").opt.timestep
 
 
 def _robot_geometry(model: mujoco.MjModel) -> tuple[float, float, float]:

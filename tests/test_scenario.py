@@ -67,7 +67,7 @@ BAD_CASES = [
     ("unknown-nested-key", _set("payload.colour", "red"), "payload.colour", "unknown"),
     ("unknown-key-in-start", _set("robots.start.spread", 1.0), "robots.start.spread", "unknown"),
     ("wrong-type", _set("robots.count", "six"), "robots.count", "integer"),
-    ("nan-mass", _yaml_text("mass: 0.3", "mass: .nan"), "payload.mass", "finite"),
+    ("nan-mass", _yaml_text("mass: 0.25", "mass: .nan"), "payload.mass", "finite"),
     ("infinite-time-limit", _set("sim.time_limit", math.inf), "sim.time_limit", "finite"),
     ("nan-start-pose", _poses([-1.3, math.nan, 0.0]), "robots.start.poses.0.1", "finite"),
     ("negative-mass", _set("payload.mass", -1.0), "payload.mass", "greater than 0"),
