@@ -142,6 +142,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--scenario", type=Path, metavar="FILE", help="scenario YAML (default: built-in defaults)"
     )
+    parser.add_argument(
+        "--figures",
+        type=Path,
+        metavar="DIR",
+        help="write the seed's Fig. 5-8 and 10 as PNGs into DIR (default scenario: hexagon)",
+    )
     return parser
 
 
@@ -150,6 +156,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     with fail_on_bad_input():
         scenario = load_scenario(args.scenario) if args.scenario else None
+    if args.figures is not None:
+        from mrt_mujoco import figures  # imports mujoco: only when figures are asked for
+
+        for path in figures.write_figures(args.figures, args.scenario or figures.DEFAULT_SCENARIO):
+            print(path)
+        return EXIT_DELIVERED
     result = analyse(scenario)
     if args.json:
         print(json.dumps(result, indent=2, allow_nan=False))
