@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from mrt_mujoco import formation, pid
+from mrt_mujoco import caging, formation, pid
 from mrt_mujoco.cli import EXIT_DELIVERED, fail_on_bad_input
 from mrt_mujoco.scenario import FormationConfig, PidConfig, Scenario, SimConfig, load_scenario
 
@@ -115,6 +115,7 @@ def formation_section(scenario: Scenario | None) -> dict[str, Any]:
 SECTIONS: dict[str, Section] = {
     "pid": pid_section,
     "formation": formation_section,
+    "caging": caging.caging_section,
 }
 
 
