@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import os
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -226,7 +227,7 @@ def step_comparisons(scenario: Scenario | None = None) -> list[StepComparison]:
     cases = (
         ("seed loop (derivative sees the step)", True, "error", None),
         ("mission loop (fresh controller)", False, "output", None),
-        ("mission loop, large step", False, "output", LARGE_STEP),
+        ("mission loop", False, "output", LARGE_STEP),
     )
     out = []
     for label, kick, derivative_on, step in cases:
@@ -472,7 +473,7 @@ def fig5_step_response(comparisons: list[StepComparison], gains: PidConfig, path
                 label=f"analytic, num. {numerator}: OS {a['overshoot_pct']:.1f} %, "
                 f"Ts {a['settling_time_s']:.2f} s",
             )
-        sat = ", omega saturated" if c.run.saturated else ""
+        sat = ", ω saturated" if c.run.saturated else ""
         ax.plot(
             c.run.t,
             c.run.theta / c.step,
@@ -489,12 +490,17 @@ def fig5_step_response(comparisons: list[StepComparison], gains: PidConfig, path
     ax.set_xlim(0, 3.0)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("heading / step")
-    ax.legend(loc="lower right", fontsize=7.5)
+    ax.legend(
+        loc="lower right",
+        fontsize=7.5,
+        title="OS: overshoot, Ts: 2 % settling time",
+        title_fontsize=7.5,
+    )
     ax.set_title(
         "Fig. 5 (seed): heading-loop step response, analytic vs measured on a MuJoCo robot "
         f"turning in place\nKp = {gains.kp:g}, Ki = {gains.ki:g}, Kd = {gains.kd:g}; "
-        f"|omega| <= {gains.omega_max:g} rad/s, wheels <= {MAX_WHEEL_SPEED:g} rad/s "
-        "(seed: OS 11 %, Ts < 2 s; OS overshoot, Ts 2 % settling time)",
+        f"|ω| ≤ {gains.omega_max:g} rad/s, wheels ≤ {MAX_WHEEL_SPEED:g} rad/s; "
+        "seed: overshoot 11 %, settling < 2 s",
         fontsize=10,
     )
     return _save(fig, path)
@@ -537,7 +543,7 @@ def fig8_bias_rejection(bias: BiasRun, path: Path) -> Path:
     bottom.axhline(0.0, color="0.5", lw=0.6)
     bottom.set_ylim(-0.3, 0.3)
     bottom.set_xlabel("time (s)")
-    bottom.set_ylabel("error (rad)")
+    bottom.set_ylabel("θ_des − θ (rad)")
     bottom.legend(loc="upper right", fontsize=7.5, ncols=3)
     top.set_title(
         "Fig. 8 (seed): heading with a constant input bias, MuJoCo robot turning in place\n"
@@ -734,9 +740,11 @@ def write_figures(
     paths.append(fig8_bias_rejection(bias_runs(scenario), out / FIGURE_NAMES[3]))
     snapshot, error = fig10_snapshots(trace, out / FIGURE_NAMES[4])
     paths.append(snapshot)
+    if error is not None:
+        warnings.warn(
+            f"fig10: offscreen rendering unavailable, drawn from the poses ({error})", stacklevel=2
+        )
     if verbose:
-        if error is not None:
-            print(f"fig10: offscreen rendering unavailable, drawn instead ({error})")
         print(
             f"mission: {trace.report.get('result')} at {trace.report.get('sim_time_s')} s; "
             f"figures in {time.perf_counter() - wall0:.1f} s"
