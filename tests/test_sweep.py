@@ -1,0 +1,162 @@
+"""Seed sweeps: results.csv and summary.json agree, Ray and the process pool agree."""
+
+from __future__ import annotations
+
+import csv
+import json
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from mrt_mujoco import sweep
+from mrt_mujoco.sweep import COLLISION_KEYS, flatten, parse_set, wilson_interval
+
+# One real sweep: four full missions (delivered in about 35-45 simulated seconds), bounded.
+SWEEP_ARGS = ["--seeds", "4", "--workers", "2", "--set", "sim.time_limit=60"]
+WALL_CLOCK = ("wall_time_s", "realtime_factor")
+
+
+def _sweep_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "mrt_mujoco.sweep", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def _rows(out: Path) -> list[dict[str, str]]:
+    with (out / "results.csv").open(newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+@pytest.fixture(scope="module")
+def process_sweep(
+    tmp_path_factory, scenarios_dir: Path
+) -> tuple[subprocess.CompletedProcess, Path]:
+    out = tmp_path_factory.mktemp("sweep") / "process"
+    result = _sweep_cli(str(scenarios_dir / "hexagon.yaml"), *SWEEP_ARGS, "--out", str(out))
+    return result, out
+
+
+def test_process_sweep_writes_consistent_results(process_sweep) -> None:
+    result, out = process_sweep
+    assert result.returncode == 0, result.stderr
+    rows = _rows(out)
+    summary = json.loads((out / "summary.json").read_text())
+
+    assert [int(r["seed"]) for r in rows] == [0, 1, 2, 3]
+    assert {r["sim.time_limit"] for r in rows} == {"60"}
+    assert "phase_times_s.approach" in rows[0] and "counts.robots_too_close" in rows[0]
+    assert summary["episodes"] == len(rows) == 4
+    assert summary["successes"] == sum(r["success"] == "True" for r in rows)
+    assert summary["success_rate"] == summary["successes"] / summary["episodes"]
+    low, high = summary["success_ci95"]
+    assert 0.0 <= low <= summary["success_rate"] <= high <= 1.0
+    assert summary["collisions_total"] == sum(int(r[k]) for r in rows for k in COLLISION_KEYS)
+    assert summary["median_sim_time_s"] == statistics.median(float(r["sim_time_s"]) for r in rows)
+    assert summary["median_wall_time_s"] == statistics.median(float(r["wall_time_s"]) for r in rows)
+    failed = [int(r["seed"]) for r in rows if r["success"] != "True"]
+    assert [f["seed"] for f in summary["failures"]] == failed
+    assert summary["overrides"] == {"sim.time_limit": 60}
+    assert (summary["backend"], summary["workers"]) == ("process", 2)
+    assert "4/4" in result.stderr  # the progress bar
+    assert f"delivered {summary['successes']}/4" in result.stdout
+
+
+def test_ray_backend_matches_process_pool(process_sweep, tmp_path: Path, scenarios_dir) -> None:
+    _, process_out = process_sweep
+    out = tmp_path / "ray"
+    result = _sweep_cli(
+        str(scenarios_dir / "hexagon.yaml"), *SWEEP_ARGS, "--backend", "ray", "--out", str(out)
+    )
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["backend"], summary["workers"]) == ("ray", 2)
+
+    def deterministic(rows: list[dict[str, str]]) -> list[dict[str, str]]:
+        return [{k: v for k, v in r.items() if k not in WALL_CLOCK} for r in rows]
+
+    assert deterministic(_rows(out)) == deterministic(_rows(process_out))
+
+
+@pytest.mark.parametrize(
+    ("k", "n", "expected"),
+    [
+        (0, 10, (0.0, 0.2775327998628892)),
+        (10, 10, (0.7224672001371108, 1.0)),
+        (5, 10, (0.2365930905125640, 0.7634069094874360)),
+    ],
+)
+def test_wilson_interval_known_values(k: int, n: int, expected: tuple[float, float]) -> None:
+    assert wilson_interval(k, n) == pytest.approx(expected, abs=1e-12)
+
+
+def test_wilson_interval_matches_scipy() -> None:
+    stats = pytest.importorskip("scipy.stats")
+    for n in (1, 3, 10, 37):
+        for k in range(n + 1):
+            ci = stats.binomtest(k, n).proportion_ci(method="wilson")
+            assert wilson_interval(k, n) == pytest.approx((ci.low, ci.high), abs=1e-12)
+    assert wilson_interval(0, 0) == (0.0, 1.0)
+
+
+def test_bad_override_exits_2_naming_the_key(scenarios_dir: Path, tmp_path: Path) -> None:
+    result = _sweep_cli(
+        str(scenarios_dir / "hexagon.yaml"), "--seeds", "2", "--set", "payload.mass=-1",
+        "--out", str(tmp_path / "never"),
+    )  # fmt: skip
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "payload.mass" in lines[0], result.stderr
+    assert not (tmp_path / "never").exists()
+
+
+def test_malformed_set_is_bad_input(scenarios_dir: Path, capsys) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        sweep.main([str(scenarios_dir / "hexagon.yaml"), "--seeds", "1", "--set", "payload"])
+    assert exit_info.value.code == 2
+    assert "--set" in capsys.readouterr().err
+
+
+def test_missing_ray_is_explained(scenarios_dir: Path, monkeypatch, capsys, tmp_path) -> None:
+    monkeypatch.setitem(sys.modules, "ray", None)  # makes `import ray` raise ImportError
+    args = [str(scenarios_dir / "hexagon.yaml"), "--seeds", "1", "--backend", "ray"]
+    assert sweep.main([*args, "--out", str(tmp_path)]) == 2
+    assert "pip install -e '.[ray]'" in capsys.readouterr().err
+
+
+def test_a_run_that_raises_is_a_failure_row(tmp_path: Path) -> None:
+    missing = str(tmp_path / "missing.yaml")
+    rows = list(sweep._run_process(missing, [3], {}, workers=1, name="x"))
+    assert rows == [
+        {
+            "success": False,
+            "scenario": "x",
+            "seed": 3,
+            "result": "error",
+            "reason": f"ScenarioError: {missing}: (file): no such file",
+        }
+    ]
+    summary = sweep.summarize(rows, {}, "process", 1)
+    assert summary["failures"] == [{"seed": 3, "reason": rows[0]["reason"]}]
+    assert (summary["episodes"], summary["successes"], summary["collisions_total"]) == (1, 0, 0)
+    assert summary["median_sim_time_s"] is None
+
+
+def test_set_values_are_yaml_and_reports_flatten() -> None:
+    assert parse_set(["a.b=3", "c=0.5", "d=true", "e=[1, 2]", "f=box"], "s.yaml") == {
+        "a.b": 3,
+        "c": 0.5,
+        "d": True,
+        "e": [1, 2],
+        "f": "box",
+    }
+    assert flatten({"x": 1, "counts": {"a": 2, "b": {"c": 3}}}) == {
+        "x": 1,
+        "counts.a": 2,
+        "counts.b.c": 3,
+    }
