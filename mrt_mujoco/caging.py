@@ -34,6 +34,12 @@ not depend on the phase, nor on the payload's pose: the count is the same for an
 
 The ring must also hold ``N`` bodies: neighbouring centres ``2 rho sin(pi/N)`` apart must be at
 least ``2 r`` plus a clearance (:func:`max_robots_on_ring`).
+
+At the scenario files' sizes the minimum is 4 robots for the hexagon (3 leave openings of
+0.349 m for its 0.346 m width) and 5 for the box (4 leave 0.288 m for its 0.24 m), 3 for a disc
+of either circumradius. The missions in physics agree (tests/test_caging.py): delivered, caged
+throughout, at the minimum; with one robot fewer the payload leaves the ring through an opening
+(the hexagon is pushed out through the one ahead, the robots drive past the box on both sides).
 """
 
 from __future__ import annotations
@@ -210,7 +216,8 @@ def cages(n: int, rho: float, robot_radius: float, min_width: float) -> bool:
     """
     if n < 2:
         return False
-    return gap_between_neighbours(n, rho, robot_radius) < min_width
+    # Strictly narrower, by more than rounding: a gap equal to the width lets the payload pass.
+    return gap_between_neighbours(n, rho, robot_radius) < min_width - _EPS * (rho + min_width)
 
 
 def min_caging_robots(rho: float, robot_radius: float, min_width: float) -> int:

@@ -1,0 +1,379 @@
+"""Minimum number of robots that cages the payload (issue 5): geometry, brute force, physics."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from scipy import ndimage
+
+from mrt_mujoco import analysis, caging, potential_fields, report
+from mrt_mujoco.caging import (
+    cages,
+    gap_between_neighbours,
+    max_robots_on_ring,
+    min_caging_robots,
+    min_width,
+    width,
+)
+from mrt_mujoco.scenario import ROBOT_RADIUS, PayloadConfig, load_scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENARIOS = ROOT / "scenarios"
+R_ROBOT = ROBOT_RADIUS
+CAGE_GAP = 0.01
+
+
+def ring(circumradius: float) -> float:
+    return caging.ring_radius(circumradius, R_ROBOT, CAGE_GAP)
+
+
+# ---------------------------------------------------------------------------------------------
+# Minimum width
+
+
+def test_min_width_of_regular_polygons_and_boxes() -> None:
+    for yaw in (0.0, 0.3, 1.0):
+        assert min_width(caging.regular_polygon(6, 0.2, yaw)) == pytest.approx(math.sqrt(3) * 0.2)
+        # A square's minimum width is its side (the diagonal is the widest).
+        assert min_width(caging.box_polygon(0.1, 0.1, yaw)) == pytest.approx(0.2)
+        assert min_width(caging.box_polygon(0.18, 0.12, yaw)) == pytest.approx(0.24)
+    # Equilateral triangle: its altitude, 1.5 R (it is not centrally symmetric).
+    assert min_width(caging.regular_polygon(3, 1.0)) == pytest.approx(1.5)
+    # Regular n-gon: 2 apothem for even n, R (1 + cos(pi/n)) for odd n; tends to the disc's 2 R.
+    for n in range(3, 40):
+        expected = 2 * math.cos(math.pi / n) if n % 2 == 0 else 1 + math.cos(math.pi / n)
+        assert min_width(caging.regular_polygon(n, 1.0, 0.1 * n)) == pytest.approx(expected)
+    assert min_width(caging.regular_polygon(400, 1.0)) == pytest.approx(
+        caging.disc_min_width(1.0), rel=1e-4
+    )
+
+
+def test_min_width_of_the_payloads_is_twice_their_inradius() -> None:
+    for path in ("hexagon.yaml", "box.yaml"):
+        payload = load_scenario(SCENARIOS / path).payload
+        poly = caging.payload_polygon(payload)
+        assert np.linalg.norm(poly, axis=1) == pytest.approx(payload.circumradius)
+        assert min_width(poly) == pytest.approx(2 * payload.inradius)
+    hexagon = caging.payload_polygon(PayloadConfig(shape="hexagon", size=0.2))
+    # As the mesh of models/payload_hexagon.xml: a vertex on the x axis.
+    assert hexagon[0] == pytest.approx([0.2, 0.0])
+
+
+def random_convex_polygon(rng: np.random.Generator) -> np.ndarray:
+    points = rng.normal(size=(rng.integers(3, 30), 2)) * rng.uniform(0.05, 2.0, size=2)
+    return caging.convex_hull(points)
+
+
+def test_min_width_is_the_smallest_width_and_is_attained() -> None:
+    rng = np.random.default_rng(5)
+    dense = np.linspace(0, np.pi, 20001)
+    directions = np.column_stack([np.cos(dense), np.sin(dense)])
+    for _ in range(200):
+        poly = random_convex_polygon(rng)
+        w = min_width(poly)
+        # Never more than the width along any direction...
+        for d in rng.normal(size=(50, 2)):
+            assert w <= width(poly, d) + 1e-12
+        proj = poly @ directions.T
+        sweep = proj.max(axis=0) - proj.min(axis=0)
+        assert w <= sweep.min() + 1e-12
+        # ... attained exactly along some edge's normal, and by a dense sweep of directions.
+        edges = np.roll(poly, -1, axis=0) - poly
+        normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+        assert min(width(poly, n) for n in normals) == pytest.approx(w, rel=1e-12)
+        # Width changes by at most diameter x angle between directions.
+        diameter = np.max(np.linalg.norm(poly[:, None] - poly[None], axis=2))
+        assert sweep.min() <= w + diameter * (dense[1] - dense[0])
+
+
+def test_min_width_is_invariant_under_motion_order_and_interior_points() -> None:
+    rng = np.random.default_rng(7)
+    for _ in range(100):
+        poly = random_convex_polygon(rng)
+        w = min_width(poly)
+        a = rng.uniform(0, 2 * np.pi)
+        rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+        moved = poly @ rot.T + rng.normal(size=2)
+        assert min_width(moved) == pytest.approx(w, rel=1e-9)
+        assert min_width(rng.permutation(poly)) == pytest.approx(w, rel=1e-12)
+        inside = poly.mean(axis=0) + 0.5 * (poly - poly.mean(axis=0))
+        assert min_width(np.vstack([poly, inside])) == pytest.approx(w, rel=1e-12)
+    assert min_width([[0, 0], [1, 1], [2, 2]]) == 0.0
+
+
+# ---------------------------------------------------------------------------------------------
+# Gaps, caging and fitting on the ring
+
+
+def test_ring_matches_the_policy_and_the_slots() -> None:
+    from mrt_mujoco.policy import cage_radius
+
+    for path in ("hexagon.yaml", "box.yaml"):
+        sc = load_scenario(SCENARIOS / path)
+        rho = caging.ring_radius(
+            sc.payload.circumradius, ROBOT_RADIUS, sc.controller.formation.cage_gap
+        )
+        assert rho == pytest.approx(cage_radius(sc))
+        for n in (3, 4, 6):
+            yaw = 0.4
+            slots = potential_fields.slot_positions(np.array([0.3, -0.2]), yaw, n, rho)
+            ring_xy = caging.ring_positions(n, rho, yaw + np.pi / n, (0.3, -0.2))
+            np.testing.assert_allclose(ring_xy, slots, atol=1e-12)
+            # The gap is the distance between neighbouring bodies.
+            d = np.linalg.norm(ring_xy[1] - ring_xy[0]) - 2 * ROBOT_RADIUS
+            assert gap_between_neighbours(n, rho, ROBOT_RADIUS) == pytest.approx(d)
+
+
+def test_disc_minimum_matches_the_closed_form() -> None:
+    """Disc of radius R: gap < 2 R  <=>  sin(pi/N) < (R + r)/rho  <=>  N > pi / asin((R+r)/rho)."""
+    rng = np.random.default_rng(11)
+    cases = [(0.2, R_ROBOT, CAGE_GAP), (math.hypot(0.18, 0.12), R_ROBOT, CAGE_GAP)]
+    cases += [tuple(rng.uniform([0.01, 0.005, 0.0], [1.0, 0.2, 0.5])) for _ in range(500)]
+    for R, r, gap in cases:
+        rho = caging.ring_radius(R, r, gap)
+        bound = math.pi / math.asin((R + r) / rho)
+        expected = math.floor(bound) + 1
+        if abs(bound - round(bound)) < 1e-9:  # N = bound gives gap == 2R: not caged
+            continue
+        n = min_caging_robots(rho, r, caging.disc_min_width(R))
+        assert n == expected, (R, r, gap)
+        # Brute force over the counts.
+        first = next(k for k in range(2, 10_000) if cages(k, rho, r, 2 * R))
+        assert first == n
+    # The scenario sizes: three robots are needed around either disc.
+    assert min_caging_robots(ring(0.2), R_ROBOT, 0.4) == 3
+    assert min_caging_robots(ring(math.hypot(0.18, 0.12)), R_ROBOT, 2 * math.hypot(0.18, 0.12)) == 3
+
+
+def test_two_robots_never_cage_a_payload_inside_the_ring() -> None:
+    # The gap of two robots is 2 (rho - r) >= 2 R >= any width of a payload the ring holds.
+    for R in (0.05, 0.2, 1.0):
+        for gap in (0.0, 0.01):
+            rho = caging.ring_radius(R, R_ROBOT, gap)
+            assert gap_between_neighbours(2, rho, R_ROBOT) == pytest.approx(2 * (R + gap))
+            assert not cages(2, rho, R_ROBOT, 2 * R)
+    assert not cages(1, 1.0, R_ROBOT, 1.0)
+    with pytest.raises(ValueError):
+        gap_between_neighbours(1, 1.0, R_ROBOT)
+
+
+def test_more_robots_never_uncage() -> None:
+    rng = np.random.default_rng(13)
+    for _ in range(300):
+        rho, r, w = rng.uniform([0.1, 0.0, 0.001], [2.0, 0.2, 1.0])
+        gaps = [gap_between_neighbours(n, rho, r) for n in range(2, 200)]
+        assert np.all(np.diff(gaps) < 0)
+        caged = [cages(n, rho, r, w) for n in range(2, 200)]
+        first = caged.index(True) if True in caged else len(caged)
+        assert all(caged[first:]) and not any(caged[:first])
+        if first < len(caged):
+            assert min_caging_robots(rho, r, w) == first + 2
+
+
+def test_max_robots_on_ring() -> None:
+    # Six touching discs around a seventh: the ring of centres has radius 2 r.
+    assert max_robots_on_ring(2 * R_ROBOT, R_ROBOT) == 6
+    assert max_robots_on_ring(2 * R_ROBOT, R_ROBOT, 1e-6) == 5
+    assert max_robots_on_ring(R_ROBOT, R_ROBOT) == 2  # two touching discs, centre between
+    assert max_robots_on_ring(0.5 * R_ROBOT, R_ROBOT) == 1
+    rng = np.random.default_rng(17)
+    for _ in range(300):
+        rho, r, c = rng.uniform([0.05, 0.01, 0.0], [2.0, 0.2, 0.1])
+        n = max_robots_on_ring(rho, r, c)
+        # Brute force: place n points on the ring and measure.
+        if n >= 2:
+            xy = caging.ring_positions(n, rho, rng.uniform(0, 6))
+            assert np.linalg.norm(xy[1] - xy[0]) >= 2 * r + c - 1e-12
+        xy = caging.ring_positions(n + 1, rho)
+        assert np.linalg.norm(xy[1] - xy[0]) < 2 * r + c
+
+
+# ---------------------------------------------------------------------------------------------
+# Brute force in configuration space: the gap test against the motions it summarises
+
+
+def disc_escapes(n: int, rho: float, r: float, R: float, grow: float, h: float) -> bool:
+    """Flood-fill the free plane of a disc payload's centre from the ring's centre.
+
+    Robots are grown by ``grow`` (negative: shrunk): with ``grow = h/2`` an escape found on the
+    grid is a real one (4-connected moves of ``h``), with ``grow = -h/sqrt(2)`` a cage found on
+    the grid is a real one (every continuous path lies within ``h/sqrt(2)`` of grid cells that
+    form an 8-connected path).
+    """
+    half = rho + r + R + 5 * h
+    axis = np.arange(-half, half + h / 2, h)
+    x, y = np.meshgrid(axis, axis, indexing="ij")
+    free = np.ones(x.shape, dtype=bool)
+    for cx, cy in caging.ring_positions(n, rho, 0.37):
+        free &= np.hypot(x - cx, y - cy) >= R + r + grow
+    structure = ndimage.generate_binary_structure(2, 1 if grow > 0 else 2)
+    labels, _ = ndimage.label(free, structure)
+    start = labels[len(axis) // 2, len(axis) // 2]
+    assert start > 0
+    border = np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]])
+    return bool(np.any(border == start))
+
+
+@pytest.mark.parametrize("R", [0.2, math.hypot(0.18, 0.12)])
+def test_disc_brute_force_configuration_space(R: float) -> None:
+    rho, h = ring(R), 0.002
+    n = min_caging_robots(rho, R_ROBOT, 2 * R)
+    assert not disc_escapes(n, rho, R_ROBOT, R, -h / math.sqrt(2), h)
+    assert disc_escapes(n - 1, rho, R_ROBOT, R, h / 2, h)
+
+
+def polygon_disc_distance(poly: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Distance from each point (M, 2) to a convex polygon (CCW), 0 inside."""
+    a, b = poly, np.roll(poly, -1, axis=0)
+    ab = b - a
+    ap = points[:, None, :] - a[None]
+    t = np.clip(np.sum(ap * ab, axis=2) / np.sum(ab * ab, axis=1), 0.0, 1.0)
+    dist = np.linalg.norm(ap - t[..., None] * ab[None], axis=2).min(axis=1)
+    inside = np.all(ab[None, :, 0] * ap[..., 1] - ab[None, :, 1] * ap[..., 0] >= 0, axis=1)
+    return np.where(inside, 0.0, dist)
+
+
+def collides(poly: np.ndarray, centre: np.ndarray, theta: np.ndarray, robots: np.ndarray, rad):
+    """Whether the payload at each (centre, theta) overlaps a robot disc of radius ``rad``."""
+    hit = np.zeros(len(theta), dtype=bool)
+    c, s = np.cos(theta), np.sin(theta)
+    for p in robots:
+        rel = p[None] - centre
+        body = np.column_stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1]])
+        hit |= polygon_disc_distance(poly, body) < rad
+    return hit
+
+
+def polygon_caged_by_doors(poly: np.ndarray, n: int, rho: float, phase: float) -> bool:
+    """Certify a cage: every pose with the payload's centre on the polygon of robot centres
+    collides with one of the segment's two robots (shrunk by the sampling step), so the centre
+    can never leave it."""
+    robots = caging.ring_positions(n, rho, phase)
+    R = float(np.max(np.linalg.norm(poly, axis=1)))
+    ds, dth = 0.002, math.radians(1.0)
+    shrink = ds / 2 + R * dth / 2
+    theta = np.arange(0.0, 2 * np.pi, dth)
+    for k in range(n):
+        a, b = robots[k], robots[(k + 1) % n]
+        s = np.arange(0.0, 1.0 + 1e-9, ds / np.linalg.norm(b - a))
+        ss, tt = np.meshgrid(s, theta, indexing="ij")
+        centre = a + ss.reshape(-1, 1) * (b - a)
+        pair = np.array([a, b])
+        if not np.all(collides(poly, centre, tt.reshape(-1), pair, R_ROBOT - shrink)):
+            return False
+    return True
+
+
+def polygon_escape_path_is_free(poly: np.ndarray, n: int, rho: float, phase: float) -> bool:
+    """Witness an escape: turn in place until the narrowest direction lies along the chord of
+    robots 0 and 1, then slide out along its bisector (robots grown by the sampling step)."""
+    robots = caging.ring_positions(n, rho, phase)
+    R = float(np.max(np.linalg.norm(poly, axis=1)))
+    edges = np.roll(poly, -1, axis=0) - poly
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+    best = normals[np.argmin([width(poly, v) for v in normals])]
+    out = phase + np.pi / n  # the bisector's direction
+    target = out + np.pi / 2 - math.atan2(best[1], best[0])  # narrowest direction on the chord
+    dth = math.radians(0.5)
+    turn = np.linspace(0.0, target, max(2, math.ceil(abs(target) / dth) + 1))
+    ok = not np.any(collides(poly, np.zeros((len(turn), 2)), turn, robots, R_ROBOT + R * dth / 2))
+    ds = 0.0005
+    s = np.arange(0.0, rho + R_ROBOT + R + 0.01, ds)
+    centre = s[:, None] * np.array([math.cos(out), math.sin(out)])
+    slide = np.full(len(s), target)
+    return ok and not np.any(collides(poly, centre, slide, robots, R_ROBOT + ds / 2))
+
+
+@pytest.mark.parametrize("shape", ["hexagon", "box"])
+def test_polygon_brute_force_configuration_space(shape: str) -> None:
+    payload = PayloadConfig(shape=shape, size=caging.DEFAULT_SIZES[shape])
+    poly = caging.payload_polygon(payload)
+    rho = ring(payload.circumradius)
+    n = min_caging_robots(rho, R_ROBOT, min_width(poly))
+    assert n == {"hexagon": 4, "box": 5}[shape]
+    for phase in (np.pi / n, 0.3):  # the project's slots (payload yaw 0), and another phase
+        assert polygon_caged_by_doors(poly, n, rho, phase)
+    phase = np.pi / (n - 1)
+    assert polygon_escape_path_is_free(poly, n - 1, rho, phase)
+    assert not polygon_caged_by_doors(poly, n - 1, rho, phase)
+    assert not polygon_escape_path_is_free(poly, n, rho, np.pi / n)
+
+
+# ---------------------------------------------------------------------------------------------
+# The analysis section
+
+
+def test_constants_agree_with_the_project() -> None:
+    assert caging.ROBOTARIUM_TOO_CLOSE == report.TOO_CLOSE_DISTANCE
+    for shape, size in caging.DEFAULT_SIZES.items():
+        data = yaml.safe_load((SCENARIOS / f"{shape}.yaml").read_text())
+        assert data["payload"]["shape"] == shape
+        assert data["payload"]["size"] == (list(size) if isinstance(size, tuple) else size)
+
+
+def test_analysis_section(capsys: pytest.CaptureFixture[str]) -> None:
+    assert analysis.main(["--json"]) == 0
+    out = json.loads(capsys.readouterr().out)["caging"]
+    assert out["configured_payload"] is None
+    hexagon, box = out["hexagon"], out["box"]
+    assert hexagon["min_width_m"] == pytest.approx(math.sqrt(3) * 0.2)
+    assert hexagon["ring_radius_m"] == pytest.approx(0.2 + R_ROBOT + CAGE_GAP)
+    assert (hexagon["min_robots"], box["min_robots"]) == (4, 5)
+    assert (hexagon["disc"]["min_robots"], box["disc"]["min_robots"]) == (3, 3)
+    assert box["min_width_m"] == pytest.approx(0.24)
+    for entry in (hexagon, box, hexagon["disc"], box["disc"]):
+        assert entry["gap_m"] < entry["min_width_m"] <= entry["gap_below_m"]
+        assert entry["robots_below"] == entry["min_robots"] - 1
+        assert entry["fits_on_ring"] and entry["max_robots_on_ring"] >= entry["min_robots"]
+        rho = entry["ring_radius_m"]
+        assert max_robots_on_ring(rho, R_ROBOT, out["clearance_m"]) == entry["max_robots_on_ring"]
+
+
+def test_analysis_section_uses_the_scenario(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = yaml.safe_load((SCENARIOS / "box.yaml").read_text())
+    data["robots"]["count"] = 4
+    data["payload"]["size"] = [0.18, 0.05]
+    path = tmp_path / "thin.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert analysis.main(["--json", "--scenario", str(path)]) == 0
+    out = json.loads(capsys.readouterr().out)["caging"]
+    assert (out["configured_payload"], out["configured_robots"]) == ("box", 4)
+    box = out["box"]
+    assert box["size"] == [0.18, 0.05] and box["min_width_m"] == pytest.approx(0.1)
+    rho = math.hypot(0.18, 0.05) + R_ROBOT + CAGE_GAP
+    assert box["min_robots"] == min_caging_robots(rho, R_ROBOT, 0.1)
+    assert box["configured_robots_cage"] is (box["min_robots"] <= 4)
+    assert out["hexagon"]["size"] == 0.2  # the shape not configured keeps its file's size
+
+
+# ---------------------------------------------------------------------------------------------
+# Checked in simulation
+
+
+@pytest.mark.parametrize("shape", ["hexagon", "box"])
+def test_simulation_cages_at_the_minimum_and_escapes_below(shape: str) -> None:
+    """The full mission in physics (a few seconds of wall time per run): at the geometric minimum
+    the payload is delivered inside the ring; with one robot fewer (3 around the hexagon, the
+    fewest that still form a ring; 4 around the box) the payload slides out through the opening
+    ahead of it and the robots go on without it."""
+    path = SCENARIOS / f"{shape}.yaml"
+    payload = load_scenario(path).payload
+    rho = ring(payload.circumradius)
+    n = min_caging_robots(rho, R_ROBOT, min_width(caging.payload_polygon(payload)))
+    from mrt_mujoco.mission import run_mission
+
+    caged = run_mission(load_scenario(path, {"robots.count": n}), record=False).report
+    assert caged["success"] is True, caged
+    assert caged["caged_fraction"] >= 0.95, caged
+    fewer = n - 1
+    assert fewer >= 3
+    escaped = run_mission(load_scenario(path, {"robots.count": fewer}), record=False).report
+    assert escaped["success"] is False, escaped
+    assert escaped["caged_fraction"] < 0.95, escaped
