@@ -88,13 +88,24 @@ class TransportTask(control.Task):
         ).reshape(-1, 3)
         self._actuators = index.wheel_actuator_order
         self._kinds = geom_kinds(index.geom_robot.size, index)
+        self._qpos = index.robot_qpos[:, None] + np.arange(7)
+        self._qvel = index.robot_qvel[:, None] + np.arange(6)
+        dist = scenario.disturbances
+        self._bias = np.tile(np.asarray(dist.wheel_bias, dtype=float), index.n_robots)
+        self._noise = dist.pose_noise
+        self._failures = sorted((f.time, f.robot) for f in dist.robot_failures)
         self.contacts = NO_CONTACTS
+        self.initialize_episode(None)
 
-    def initialize_episode(self, physics: dm_mujoco.Physics) -> None:
+    def initialize_episode(self, physics: dm_mujoco.Physics | None) -> None:
         # The robots' and the payload's start poses are the model's qpos0 (set when composing
         # the scene), so a reset to the model's defaults is the whole initial state.
-        physics.data.ctrl[:] = 0.0
+        if physics is not None:
+            physics.data.ctrl[:] = 0.0
         self.contacts = NO_CONTACTS
+        self.active = np.ones(self._index.n_robots, dtype=bool)
+        self.true_robot_poses = np.zeros((self._index.n_robots, 3))
+        self._rng = np.random.default_rng([self._scenario.seed, 1])
 
     def action_spec(self, physics: dm_mujoco.Physics) -> specs.BoundedArray:
         n = self._actuators.size
@@ -107,8 +118,17 @@ class TransportTask(control.Task):
         )
 
     def before_step(self, action: np.ndarray, physics: dm_mujoco.Physics) -> None:
-        # The servos' ctrlrange clamps the target; the action is the commanded wheel speed.
-        physics.data.ctrl[self._actuators] = action
+        # The servos' ctrlrange clamps the target; the action is the commanded wheel speed,
+        # plus the scenario's bias; a failed robot's motors command nothing ever again.
+        ctrl = action + self._bias
+        t = physics.data.time
+        while self._failures and self._failures[0][0] <= t:
+            self.active[self._failures.pop(0)[1]] = False
+        if not self.active.all():
+            ctrl = ctrl.reshape(-1, 2).copy()
+            ctrl[~self.active] = 0.0
+            ctrl = ctrl.reshape(-1)
+        physics.data.ctrl[self._actuators] = ctrl
 
     def after_step(self, physics: dm_mujoco.Physics) -> None:
         self.contacts = classify_contacts(physics.data, self._kinds)
@@ -116,15 +136,23 @@ class TransportTask(control.Task):
     def get_observation(self, physics: dm_mujoco.Physics) -> collections.OrderedDict:
         d = physics.data
         ix = self._index
-        qa = ix.robot_qpos[:, None] + np.arange(7)
-        q = d.qpos[qa]  # (N, 7): x y z qw qx qy qz
-        va = ix.robot_qvel[:, None] + np.arange(6)
-        v = d.qvel[va]  # (N, 6): world linear velocity, then body-frame angular velocity
+        q = d.qpos[self._qpos]  # (N, 7): x y z qw qx qy qz
+        v = d.qvel[self._qvel]  # (N, 6): world linear velocity, then body-frame angular velocity
         pq = d.qpos[ix.payload_qpos : ix.payload_qpos + 7]
         pv = d.qvel[ix.payload_qvel : ix.payload_qvel + 6]
         obs = collections.OrderedDict()
         obs["time"] = np.array(d.time)
-        obs["robot_poses"] = np.column_stack([q[:, 0], q[:, 1], quat_yaw(q[:, 3:7])])
+        truth = np.column_stack([q[:, 0], q[:, 1], quat_yaw(q[:, 3:7])])
+        self.true_robot_poses = truth
+        noise = self._noise
+        if noise.position > 0 or noise.heading > 0:
+            scale = np.array([noise.position, noise.position, noise.heading])
+            measured = truth + self._rng.normal(size=truth.shape) * scale
+            measured[:, 2] = np.angle(np.exp(1j * measured[:, 2]))
+        else:
+            measured = truth
+        obs["robot_poses"] = measured
+        obs["robot_active"] = self.active.copy()
         obs["robot_velocities"] = np.column_stack([v[:, 0], v[:, 1], v[:, 5]])
         obs["wheel_speeds"] = d.qvel[ix.wheel_qvel]
         obs["payload_pose"] = np.array([pq[0], pq[1], quat_yaw(pq[3:7])])

@@ -15,3 +15,7 @@ class ScenarioError(MrtError):
         self.source = source
         self.key = key
         self.reason = reason
+
+    def __reduce__(self) -> tuple:
+        # Picklable with its three arguments, so it can cross a process pool.
+        return (type(self), (self.source, self.key, self.reason))

@@ -88,6 +88,8 @@ def run_mission(
         bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}, {rate_fmt}{postfix}]",
     )
     shown_mode = None
+    last_state = None
+    events: list[tuple[float, str, str]] = []
     ts = env.reset()
     if recorder is not None:
         recorder.log_static(physics.data)
@@ -96,6 +98,9 @@ def run_mission(
             obs = ts.observation
             action = policy(obs)
             step = policy.last
+            if policy.state != last_state:
+                last_state = policy.state
+                events.append((last_state.entered, last_state.mode.label, last_state.reason))
             if step.mode is not shown_mode:
                 shown_mode = step.mode
                 bar.set_postfix_str(f"mode: {shown_mode.label}")
@@ -109,8 +114,10 @@ def run_mission(
                 )
                 break
             obs = ts.observation
+            # The report judges the true poses, not the (possibly noisy) measured ones.
+            truth = task.true_robot_poses
             monitor.update(
-                obs["robot_poses"],
+                truth,
                 obs["payload_pose"][:2],
                 step.mode,
                 step.measures.formation_error,
@@ -121,7 +128,7 @@ def run_mission(
             if recorder is not None:
                 recorder.append(
                     physics.data,
-                    obs["robot_poses"][:, 2],
+                    truth[:, 2],
                     step.heading_desired,
                     step.measures.formation_error,
                     obs["payload_pose"][:2],
@@ -148,6 +155,8 @@ def run_mission(
         bar.close()
         if recorder is not None:
             recorder.close()
+    if policy.state != last_state:
+        events.append((policy.state.entered, policy.state.mode.label, policy.state.reason))
     wall = time.perf_counter() - wall0
     sim_time = float(physics.data.time)
     final = ts.observation
@@ -166,6 +175,8 @@ def run_mission(
         "wall_time_s": round(wall, 3),
         "realtime_factor": round(sim_time / wall, 2) if wall > 0 else None,
         **monitor.summary(dt),
+        "failed_robots": policy.failed,
+        "events": [{"time_s": round(t, 3), "mode": m, "reason": r} for t, m, r in events],
         "control_steps": monitor.steps,
     }
     if recorder is not None:

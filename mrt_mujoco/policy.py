@@ -66,7 +66,6 @@ class SeedPolicy:
         self._obstacle_r = np.array([o.radius for o in scenario.obstacles])
         self._goal = np.asarray(scenario.goal.position, dtype=float)
         self._dt = scenario.sim.substeps * scenario.sim.timestep
-        self._adjacency = formation.graph(c.formation.graph, self.n)
         self._filter = (
             SafetyFilter(
                 n_robots=self.n,
@@ -84,42 +83,106 @@ class SeedPolicy:
 
     def reset(self) -> None:
         self.state = supervisor.start()
+        self.active = np.ones(self.n, dtype=bool)
         self._pid = pid.PidState.zeros(self.n)
-        self._assignment: np.ndarray | None = None
-        self._desired: np.ndarray | None = None
+        self._slot_of: np.ndarray | None = None  # ring index of each robot, -1 if inactive
+        self._ring_size = self.n
+        self._adjacency = np.zeros((self.n, self.n), dtype=bool)
+        self._desired = np.zeros((self.n, self.n))
         self._holding = np.zeros(self.n, dtype=bool)
         self._closing = np.zeros(self.n, dtype=bool)
         self._progress: local_minima.ProgressState | None = None
         self.escaping = np.zeros(self.n, dtype=bool)
+        self.failed: list[int] = []
         self.last: Step | None = None
 
     @property
     def mode(self) -> Mode:
         return self.state.mode
 
-    def slots(self, payload_pose: np.ndarray) -> np.ndarray:
-        """Each robot's slot (N, 2) around the payload, in robot order."""
-        ring = potential_fields.slot_positions(
-            payload_pose[:2], float(payload_pose[2]), self.n, self._radius
+    def _ring(self, payload_pose: np.ndarray) -> np.ndarray:
+        """The ring's slots around the payload, in ring order (one per robot assigned)."""
+        return potential_fields.slot_positions(
+            payload_pose[:2],
+            float(payload_pose[2]),
+            self._ring_size,
+            self._radius,
         )
-        if self._assignment is None:
+
+    def slots(self, payload_pose: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        """Each robot's slot (N, 2) around the payload; an inactive robot's own position."""
+        if self._slot_of is None:
             raise RuntimeError("slots are assigned on the first call")
-        return ring[self._assignment]
+        out = xy.copy()
+        out[self.active] = self._ring(payload_pose)[self._slot_of[self.active]]
+        return out
+
+    def _assign(self, xy: np.ndarray, payload: np.ndarray) -> None:
+        """Assign the active robots to the ring's slots and set the formation's graph."""
+        act = np.nonzero(self.active)[0]
+        self._ring_size = act.size
+        ring = self._ring(payload)
+        self._slot_of = np.full(self.n, -1)
+        # Robots take slots by minimum total distance, not by index.
+        self._slot_of[act] = potential_fields.assign_slots(xy[act], ring)
+        # The graph is defined on the ring's order (a rigid graph's edges follow the polygon).
+        g = formation.graph(self._c.formation.graph, act.size)
+        k = self._slot_of[act]
+        self._adjacency = np.zeros((self.n, self.n), dtype=bool)
+        self._adjacency[np.ix_(act, act)] = g[np.ix_(k, k)]
+        self._desired = np.zeros((self.n, self.n))
+        self._desired[np.ix_(act, act)] = formation.distance_matrix(ring[k])
+
+    def _robots_failed(
+        self, active: np.ndarray, xy: np.ndarray, payload: np.ndarray, time: float
+    ) -> None:
+        """Carry on without the robots that stopped working (they stay where they stopped).
+
+        Before the cage is formed the working robots are given a new ring with one slot each.
+        Once it is formed they keep their slots and the failed robots' edges are dropped from
+        the formation, so the others carry on with the payload; the safety filter treats the
+        failed robots as fixed obstacles.
+        """
+        newly = np.nonzero(self.active & ~active)[0]
+        self.failed += [int(i) for i in newly]
+        self.active = active.copy()
+        if self._filter is not None:
+            self._filter.pin(~active)
+        n_active = int(active.sum())
+        what = f"robot {', '.join(map(str, newly))} failed at {time:.1f} s"
+        if n_active == 0:
+            self.state = supervisor.fail(self.state, time, f"{what}: no robot left")
+            return
+        if self.state.mode is Mode.APPROACH:
+            self._assign(xy, payload)
+            self._pid = pid.PidState.zeros(self.n)
+            self._holding[:] = False
+            self._progress = None
+            self.state = supervisor.reform(
+                self.state, time, f"{what}; {n_active} robots take a new ring of slots"
+            )
+            return
+        keep = np.ix_(active, active)
+        adjacency = np.zeros_like(self._adjacency)
+        adjacency[keep] = self._adjacency[keep]
+        self._adjacency = adjacency
+        self.state = supervisor.SupervisorState(
+            self.state.mode, self.state.entered, f"{what}; {n_active} robots carry on"
+        )
 
     def __call__(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
         poses = obs["robot_poses"]
         xy, theta = poses[:, :2], poses[:, 2]
         payload = obs["payload_pose"]
-        if self._assignment is None:
-            ring = potential_fields.slot_positions(
-                payload[:2], float(payload[2]), self.n, self._radius
-            )
-            # Robots take slots by minimum total distance, not by index.
-            self._assignment = potential_fields.assign_slots(xy, ring)
-            self._desired = formation.distance_matrix(ring[self._assignment])
-        slots = self.slots(payload)
+        time = float(obs["time"])
+        if self._slot_of is None:
+            self._assign(xy, payload)
+        active = obs.get("robot_active")
+        if active is not None and not np.array_equal(active, self.active):
+            self._robots_failed(np.asarray(active, dtype=bool), xy, payload, time)
+        slots = self.slots(payload, xy)
         measures = Measures(
-            time=float(obs["time"]),
+            time=time,
             max_slot_error=float(np.max(norms(xy - slots))),
             formation_error=formation.formation_error(xy, self._adjacency, self._desired),
             payload_error=float(math.dist(payload[:2], self._goal)),
@@ -151,6 +214,10 @@ class SeedPolicy:
         else:
             v = w = np.zeros(self.n)
             heading = np.full(self.n, np.nan)
+        if not self.active.all():
+            v = np.where(self.active, v, 0.0)
+            w = np.where(self.active, w, 0.0)
+            heading = np.where(self.active, heading, np.nan)
         v, w, active = self._safe(xy, theta, v, w)
         wheels, exceeded = drive.saturate_wheels(
             drive.wheel_speeds(v, w, WHEEL_RADIUS, AXLE_LENGTH), MAX_WHEEL_SPEED

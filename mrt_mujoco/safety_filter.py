@@ -41,6 +41,8 @@ _WALL_QUATS = {  # plane geoms: the local z axis (the plane normal) points into 
     "north": (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0),
     "south": (math.sqrt(0.5), -math.sqrt(0.5), 0.0, 0.0),
 }
+# QP weight of a pinned robot's velocity against a working robot's (see SafetyFilter.pin).
+_PINNED_COST = 1e4
 
 
 def _twin_model(
@@ -136,6 +138,7 @@ class SafetyFilter:
         self.last_active = False
         self.failures = 0
         self.qp_calls = 0
+        self._pinned = np.zeros(n_robots, dtype=bool)
 
         model = _twin_model(
             n_robots, self.hull_radius, self._obstacles, self._obstacle_radii, arena_half
@@ -154,6 +157,16 @@ class SafetyFilter:
             minimum_distance_from_collisions=self.margin,
             collision_detection_distance=self.detection_distance,
         )
+
+    def pin(self, pinned: np.ndarray) -> None:
+        """Treat the ``pinned`` robots (N,) as fixed obstacles (e.g. robots that failed).
+
+        Their velocities are held at zero and the QP weighs any change to them 10^4 times
+        more than a change to a working robot's, so the others do all the avoiding.
+        """
+        self._pinned = np.asarray(pinned, dtype=bool).copy()
+        cost = np.where(np.repeat(self._pinned, 2), _PINNED_COST, 1.0)
+        self._posture.set_cost(cost)
 
     def _init_rows(self) -> None:
         """Arrays of the fast check: circle pairs (robot-robot, then robot-obstacle)."""
@@ -192,6 +205,7 @@ class SafetyFilter:
         """
         points = np.asarray(points, dtype=float)
         u = np.array(u_nominal, dtype=float)
+        u[self._pinned] = 0.0
         speed_sq = (u * u).sum(axis=1)
         if (speed_sq > self.v_max**2).any():
             speed = np.sqrt(speed_sq)
@@ -216,6 +230,7 @@ class SafetyFilter:
         if safe is None:
             self.failures += 1
             return np.zeros_like(u)
+        safe[self._pinned] = 0.0
         # Scaling all velocities by one factor in [0, 1] keeps every barrier row satisfied.
         peak = float(norms(safe).max())
         if peak > self.v_max:

@@ -250,6 +250,32 @@ class ControllerConfig(_Config):
     supervisor: SupervisorConfig = SupervisorConfig()
 
 
+class PoseNoiseConfig(_Config):
+    """Gaussian noise (standard deviations) on the measured robot poses."""
+
+    position: NonNegative = 0.0
+    heading: NonNegative = 0.0
+
+
+class RobotFailureConfig(_Config):
+    """Robot ``robot`` fails at ``time`` s: its wheel motors stop for good."""
+
+    robot: Annotated[int, Field(ge=0)]
+    time: NonNegative
+
+
+class DisturbancesConfig(_Config):
+    """What the world does to the robots that the controllers do not know about.
+
+    ``wheel_bias`` (rad/s) is added to every robot's [left, right] wheel commands (the seed's
+    Figure 8 experiment: ``[-b, b]`` is a yaw-rate bias of ``2 r b / l``).
+    """
+
+    wheel_bias: tuple[Finite, Finite] = (0.0, 0.0)
+    pose_noise: PoseNoiseConfig = PoseNoiseConfig()
+    robot_failures: tuple[RobotFailureConfig, ...] = ()
+
+
 class Scenario(_Config):
     """One scenario file: the world, the robots, the mission and the controllers."""
 
@@ -262,6 +288,7 @@ class Scenario(_Config):
     obstacles: tuple[ObstacleConfig, ...] = ()
     goal: GoalConfig
     controller: ControllerConfig = ControllerConfig()
+    disturbances: DisturbancesConfig = DisturbancesConfig()
     _source: str = PrivateAttr(default="<scenario>")
 
     @property
@@ -273,6 +300,12 @@ class Scenario(_Config):
     def _world_is_consistent(self) -> Scenario:
         arena = self.arena
         p = self.payload
+        for k, failure in enumerate(self.disturbances.robot_failures):
+            if failure.robot >= self.robots.count:
+                raise _KeyError(
+                    f"disturbances.robot_failures.{k}.robot",
+                    f"there is no robot {failure.robot} (robots are 0..{self.robots.count - 1})",
+                )
         if not arena.contains(p.pose[:2], p.circumradius):
             raise _KeyError("payload.pose", "the payload does not lie inside the arena")
         if not arena.contains(self.goal.position):
@@ -401,18 +434,38 @@ def load_scenario(path: str | Path, overrides: dict[str, Any] | None = None) -> 
         raise ScenarioError(source, where, f"YAML syntax error: {problem}") from None
     if overrides and isinstance(data, dict):
         for dotted, value in overrides.items():
-            set_dotted(data, dotted, value)
+            try:
+                set_dotted(data, dotted, value)
+            except ScenarioError as error:
+                raise ScenarioError(source, error.key, error.reason) from None
     return scenario_from_dict(data, source)
 
 
 def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
-    """Set ``data['a']['b'] = value`` for ``dotted == 'a.b'``, creating mappings as needed."""
+    """Set ``data['a']['b'] = value`` for ``dotted == 'a.b'``, creating mappings as needed.
+
+    A numeric part indexes a list (``obstacles.0.radius``).
+    """
     parts = dotted.split(".")
-    node = data
-    for part in parts[:-1]:
-        child = node.get(part)
-        if not isinstance(child, dict):
-            child = {}
-            node[part] = child
+    node: Any = data
+    for part, nxt in zip(parts[:-1], parts[1:], strict=True):
+        if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+            child = node[int(part)]
+            if not isinstance(child, (dict, list)):
+                child = [] if nxt.isdigit() else {}
+                node[int(part)] = child
+        elif isinstance(node, dict):
+            child = node.get(part)
+            if not isinstance(child, (dict, list)):
+                child = {}
+                node[part] = child
+        else:
+            raise ScenarioError("<override>", dotted, f"cannot set {part!r} inside {node!r}")
         node = child
-    node[parts[-1]] = value
+    last = parts[-1]
+    if isinstance(node, list):
+        if not (last.isdigit() and int(last) < len(node)):
+            raise ScenarioError("<override>", dotted, f"no list item {last}")
+        node[int(last)] = value
+    else:
+        node[last] = value

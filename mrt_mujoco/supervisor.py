@@ -80,12 +80,18 @@ def advance(
     ):
         return SupervisorState(Mode.DELIVERED, m.time, "payload at rest within the goal tolerance")
     if m.time - state.entered > budget(mode, config):
+        why = f"{mode.label} did not finish within its budget of {budget(mode, config):g} s"
         return SupervisorState(
-            Mode.FAILED,
-            m.time,
-            f"{mode.label} did not finish within its budget of {budget(mode, config):g} s",
+            Mode.FAILED, m.time, f"{why} ({state.reason})" if state.reason else why
         )
     return state
+
+
+def reform(state: SupervisorState, time: float, reason: str) -> SupervisorState:
+    """Back to Approach (with a fresh budget) after the team changed, e.g. a robot failed."""
+    if state.mode.final:
+        return state
+    return SupervisorState(Mode.APPROACH, time, reason)
 
 
 def fail(state: SupervisorState, time: float, reason: str) -> SupervisorState:
