@@ -90,17 +90,18 @@ def run_mission(
     shown_mode = None
     last_state = None
     events: list[tuple[float, str, str]] = []
-    ts = env.reset()
-    if recorder is not None:
-        recorder.log_static(physics.data)
+    ts = None
     try:
+        ts = env.reset()
+        if recorder is not None:
+            recorder.log_static(physics.data)
         while True:
             obs = ts.observation
             action = policy(obs)
             step = policy.last
             if policy.state != last_state:
                 last_state = policy.state
-                events.append((last_state.entered, last_state.mode.label, last_state.reason))
+                events.append((float(obs["time"]), last_state.mode.label, last_state.reason))
             if step.mode is not shown_mode:
                 shown_mode = step.mode
                 bar.set_postfix_str(f"mode: {shown_mode.label}")
@@ -159,7 +160,7 @@ def run_mission(
         events.append((policy.state.entered, policy.state.mode.label, policy.state.reason))
     wall = time.perf_counter() - wall0
     sim_time = float(physics.data.time)
-    final = ts.observation
+    final = ts.observation if ts is not None else task.get_observation(physics)
     report = {
         "success": policy.state.mode is Mode.DELIVERED and not interrupted,
         "scenario": scenario.name,

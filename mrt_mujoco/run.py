@@ -59,6 +59,15 @@ def _viewer_hook(args: argparse.Namespace):
 
 
 def main(argv: list[str] | None = None) -> int:
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        # Interrupted before the mission started (or after it ended): nothing to report.
+        print("interrupted", file=sys.stderr)
+        return EXIT_FAILED
+
+
+def _main(argv: list[str] | None) -> int:
     args = parse_args(argv)
     from mrt_mujoco.scenario import load_scenario
 

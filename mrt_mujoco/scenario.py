@@ -217,6 +217,8 @@ class FormationConfig(_Config):
     transport_gain: Positive = 0.6
     transport_speed: Positive = 0.08
     cage_gap: NonNegative = 0.01
+    # Refuse a team too small to cage the payload (caging.py); False lets a study try anyway.
+    require_cage: bool = True
 
 
 class SafetyConfig(_Config):
@@ -318,6 +320,7 @@ class Scenario(_Config):
                 raise _KeyError(f"{key}.position", "the obstacle overlaps the payload")
             if _dist(ob.position, self.goal.position) < ob.radius:
                 raise _KeyError("goal.position", f"the goal lies inside obstacle {k}")
+        self._check_cage()
         start = self.robots.start
         if isinstance(start, RegionStart):
             (x0, y0), (x1, y1) = start.region
@@ -326,6 +329,30 @@ class Scenario(_Config):
         else:
             self._check_poses(start.poses)
         return self
+
+    def _check_cage(self) -> None:
+        """The team must be able to cage the payload, and fit on the ring around it."""
+        from mrt_mujoco import caging
+
+        p, n = self.payload, self.robots.count
+        rho = caging.ring_radius(p.circumradius, ROBOT_RADIUS, self.controller.formation.cage_gap)
+        fit = caging.max_robots_on_ring(rho, ROBOT_RADIUS)
+        if n > fit:
+            raise _KeyError(
+                "robots.count",
+                f"{n} robots do not fit on the ring around the payload (at most {fit})",
+            )
+        if not self.controller.formation.require_cage:
+            return
+        need = caging.min_caging_robots(
+            rho, ROBOT_RADIUS, caging.min_width(caging.payload_polygon(p))
+        )
+        if n < need:
+            raise _KeyError(
+                "robots.count",
+                f"{n} robots cannot cage this {p.shape} payload: at least {need} are needed "
+                "(set controller.formation.require_cage: false to try anyway)",
+            )
 
     def _check_poses(self, poses: tuple[Pose, ...]) -> None:
         from mrt_mujoco.starts import MIN_START_SEPARATION

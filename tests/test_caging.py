@@ -20,6 +20,7 @@ from mrt_mujoco.caging import (
     min_width,
     width,
 )
+from mrt_mujoco.errors import ScenarioError
 from mrt_mujoco.scenario import ROBOT_RADIUS, PayloadConfig, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -374,6 +375,10 @@ def test_simulation_cages_at_the_minimum_and_escapes_below(shape: str) -> None:
     assert caged["caged_fraction"] >= 0.95, caged
     fewer = n - 1
     assert fewer >= 3
-    escaped = run_mission(load_scenario(path, {"robots.count": fewer}), record=False).report
+    # Too few robots to cage: the scenario refuses them unless told to try anyway.
+    with pytest.raises(ScenarioError, match="cannot cage"):
+        load_scenario(path, {"robots.count": fewer})
+    study = {"robots.count": fewer, "controller.formation.require_cage": False}
+    escaped = run_mission(load_scenario(path, study), record=False).report
     assert escaped["success"] is False, escaped
     assert escaped["caged_fraction"] < 0.95, escaped

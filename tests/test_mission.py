@@ -87,9 +87,8 @@ def test_thousandfold_payload_mass_fails(tmp_path) -> None:
     scenario = load_scenario(ROOT / "scenarios/hexagon.yaml")
     mass = scenario.payload.mass * 1000
     heavy = tmp_path / "heavy.yaml"
-    heavy.write_text(
-        (ROOT / "scenarios/hexagon.yaml").read_text().replace(f"mass: {scenario.payload.mass}", f"mass: {mass}")
-    )
+    text = (ROOT / "scenarios/hexagon.yaml").read_text()
+    heavy.write_text(text.replace(f"mass: {scenario.payload.mass}", f"mass: {mass}"))
     proc = _run_cli(
         str(heavy), "--out", str(tmp_path / "heavy"), "--no-record", "--time-limit", "90"
     )

@@ -1,0 +1,247 @@
+"""Robustness (issue 6): bad input, disturbances, faults, interruption, determinism."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from mrt_mujoco import environment
+from mrt_mujoco.mission import health_problem, run_mission
+from mrt_mujoco.scenario import AXLE_LENGTH, WHEEL_RADIUS, load_scenario, scenario_from_dict
+from mrt_mujoco.supervisor import Mode
+
+ROOT = Path(__file__).resolve().parent.parent
+HEXAGON = ROOT / "scenarios" / "hexagon.yaml"
+
+
+def _cli(*args: str, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "mrt_mujoco.run", *args, "--quiet"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        **kw,
+    )
+
+
+def _variant(tmp_path: Path, **changes) -> Path:
+    """The hexagon scenario with dotted keys changed, written to a file."""
+    data = yaml.safe_load(HEXAGON.read_text())
+    for dotted, value in changes.items():
+        node = data
+        *parents, last = dotted.split(".")
+        for part in parents:
+            node = node[int(part)] if isinstance(node, list) else node.setdefault(part, {})
+        node[int(last) if isinstance(node, list) else last] = value
+    path = tmp_path / "variant.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+# Cases checked through the command line, as a user meets them; tests/test_scenario.py checks
+# the validation messages of many more in-process.
+BAD_INPUT = [
+    ("too-few-to-cage", {"robots.count": 3}, "robots.count", "cannot cage"),
+    ("too-many-for-ring", {"robots.count": 20}, "robots.count", "do not fit on the ring"),
+    (
+        "start-region-too-small",
+        {"robots.start.region": [[-1.5, -0.2], [-1.2, 0.2]]},
+        "robots.start.region",
+        "cannot place 6 robots",
+    ),
+    (
+        "failure-of-missing-robot",
+        {"disturbances.robot_failures": [{"robot": 6, "time": 1.0}]},
+        "disturbances.robot_failures.0.robot",
+        "there is no robot 6",
+    ),
+    ("goal-in-obstacle", {"goal.position": [-0.75, 0.5]}, "goal.position", "inside obstacle 0"),
+    ("period-below-step", {"sim.control_period": 0.001}, "sim", "shorter than timestep"),
+    ("unknown-disturbance", {"disturbances.wind": 1.0}, "disturbances.wind", "unknown key"),
+    ("negative-noise", {"disturbances.pose_noise.position": -0.1}, "pose_noise.position", "0"),
+]
+
+
+@pytest.mark.parametrize(
+    ("name", "changes", "key", "reason"), BAD_INPUT, ids=[c[0] for c in BAD_INPUT]
+)
+def test_bad_input_exits_2_with_one_line(tmp_path, name, changes, key, reason) -> None:
+    path = _variant(tmp_path, **changes)
+    proc = _cli(str(path), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert str(path) in lines[0] and key in lines[0] and reason in lines[0], lines[0]
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_override_names_the_file(tmp_path) -> None:
+    proc = _cli(str(HEXAGON), "--out", str(tmp_path), "--time-limit", "-3")
+    assert proc.returncode == 2
+    assert "sim.time_limit" in proc.stderr and str(HEXAGON) in proc.stderr
+
+
+def test_wheel_bias_is_rejected_and_the_mission_succeeds() -> None:
+    """The seed's Figure 8 experiment on wheels: a yaw-rate bias of 2 r b / l on every robot."""
+    b = 1.0
+    scenario = load_scenario(HEXAGON, {"disturbances.wheel_bias": [-b, b]})
+    residual: list[float] = []
+
+    def heading_error(physics, step) -> None:
+        if step.mode is Mode.APPROACH:
+            # Error between desired and actual heading of the robots on the move.
+            actual = environment.quat_yaw(physics.data.xquat[robots])
+            err = np.angle(np.exp(1j * (step.heading_desired - actual)))
+            moving = np.isfinite(err) & (np.abs(step.wheel_speeds).sum(axis=1) > 1.0)
+            residual.append(float(np.median(np.abs(err[moving]))) if moving.any() else np.nan)
+
+    from mrt_mujoco.scene import build_scene
+
+    robots = build_scene(scenario).index.robot_bodies
+    report = run_mission(scenario, record=False, on_step=heading_error).report
+    assert report["success"] is True, report
+    assert report["counts"]["robot_obstacle_contacts"] == 0
+    # The bias would turn a robot at 2 r b / l rad/s; the PID's integral cancels it: over the
+    # last seconds of the approach the median heading error is small.
+    assert 2 * WHEEL_RADIUS * b / AXLE_LENGTH > 0.3
+    tail = np.array(residual[-90:])
+    assert np.nanmedian(tail) < 0.1, np.nanmedian(tail)
+
+
+def test_pose_noise_keeps_the_mission_safe() -> None:
+    noise = {"position": 0.005, "heading": 0.03}
+    report = run_mission(
+        load_scenario(HEXAGON, {"disturbances.pose_noise": noise}), record=False
+    ).report
+    assert report["success"] is True, report
+    assert report["counts"]["robot_robot_contacts"] == 0
+    assert report["counts"]["robot_obstacle_contacts"] == 0
+
+
+def test_robot_failure_mid_transport_is_reported() -> None:
+    nominal = run_mission(load_scenario(HEXAGON), record=False).report
+    start = nominal["phase_times_s"]["approach"] + nominal["phase_times_s"]["formation"]
+    mid = round(start + nominal["phase_times_s"]["transport"] / 2, 2)
+    scenario = load_scenario(HEXAGON, {"disturbances.robot_failures": [{"robot": 2, "time": mid}]})
+    report = run_mission(scenario, record=False).report
+    assert report["failed_robots"] == [2]
+    failure = [e for e in report["events"] if "robot 2 failed" in e["reason"]]
+    assert failure and failure[0]["time_s"] == pytest.approx(mid, abs=0.1)
+    if report["success"]:
+        assert report["payload_final_error_m"] <= scenario.goal.tolerance
+    else:
+        assert "robot 2 failed" in report["reason"]
+
+
+def test_local_minimum_escape() -> None:
+    """An obstacle exactly between a robot and its slot: the fields alone trap the robot."""
+    data = yaml.safe_load(HEXAGON.read_text())
+    data.update(
+        robots={"count": 1, "start": {"poses": [[-1.3, 0.0, 0.0]]}},
+        obstacles=[{"position": [-0.75, 0.0], "radius": 0.08}],
+        payload={**data["payload"], "pose": [0.2, 0.0, 0.0]},
+        goal={"position": [1.2, 0.0], "tolerance": 0.05},
+        sim={**data["sim"], "time_limit": 30},
+        controller={"formation": {"require_cage": False}},
+    )
+    # The single slot lies on the ray from the payload through the robot (angle pi).
+    trapped = scenario_from_dict(
+        {**data, "controller": {**data["controller"], "escape": {"enabled": False}}}
+    )
+    report = run_mission(trapped, record=False).report
+    assert report["phase_times_s"]["approach"] >= 29.9
+    assert report["counts"]["robot_obstacle_contacts"] == 0
+    escaped = run_mission(scenario_from_dict(data), record=False).report
+    assert escaped["phase_times_s"]["approach"] < 25, escaped
+    assert escaped["counts"]["robot_obstacle_contacts"] == 0
+    assert any(e["mode"] == "formation" for e in escaped["events"])
+
+
+def test_forced_instability_is_a_reported_failure(monkeypatch) -> None:
+    real = environment.build_scene
+
+    def unstable(scenario, poses=None):
+        scene = real(scenario, poses)
+        # Negative damping pumps energy into the payload until the solver blows up: a broken
+        # model, to see that the run reports it rather than crash or carry on.
+        i = scene.index.payload_qvel
+        scene.model.dof_damping[i : i + 6] = -50.0
+        return scene
+
+    monkeypatch.setattr(environment, "build_scene", unstable)
+    report = run_mission(load_scenario(HEXAGON, {"sim.time_limit": 10}), record=False).report
+    assert report["success"] is False
+    assert report["reason"].startswith("unstable simulation")
+    assert report["sim_time_s"] < 10
+
+
+def test_tipped_or_lifted_payload_is_unhealthy() -> None:
+    obs = {
+        "robot_poses": np.zeros((6, 3)),
+        "payload_pose": np.zeros(3),
+        "payload_tilt": np.array(0.0),
+        "payload_height": np.array(0.04),
+    }
+    assert health_problem(obs, rest_height=0.04) is None
+    assert "tipped" in health_problem({**obs, "payload_tilt": np.array(0.6)}, 0.04)
+    assert "left the floor" in health_problem({**obs, "payload_height": np.array(0.09)}, 0.04)
+    assert "not finite" in health_problem({**obs, "payload_pose": np.full(3, np.nan)}, 0.04)
+
+
+def test_sigint_leaves_a_readable_recording_and_a_report(tmp_path) -> None:
+    from rerun.chunk import RrdReader
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "mrt_mujoco.run", str(HEXAGON), "--out", str(tmp_path), "--quiet"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    rrd = tmp_path / "recording.rrd"
+    deadline = time.monotonic() + 60
+    while not rrd.exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.4)  # into the mission
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1, out + err
+    assert "Traceback" not in err
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["success"] is False and report["interrupted"] is True
+    assert 0 < report["control_steps"]
+    rows = {}
+    for chunk in RrdReader(str(rrd)).stream().to_chunks():
+        if not chunk.is_static:
+            rows[str(chunk.entity_path)] = chunk.to_record_batch().num_rows
+    assert rows["/plots/payload_distance"] == report["control_steps"]
+
+
+def test_same_seed_same_trajectories_and_report() -> None:
+    scenario = load_scenario(HEXAGON, {"disturbances.pose_noise": {"position": 0.002}})
+
+    def run() -> tuple[np.ndarray, dict]:
+        qpos: list[np.ndarray] = []
+        report = run_mission(
+            scenario, record=False, on_step=lambda physics, _: qpos.append(physics.data.qpos.copy())
+        ).report
+        for key in ("wall_time_s", "realtime_factor"):
+            report.pop(key)
+        return np.array(qpos), report
+
+    runs = [run(), run()]
+    (qa, ra), (qb, rb) = runs
+    assert ra == rb
+    assert qa.shape == qb.shape and np.array_equal(qa, qb)
+    other = load_scenario(HEXAGON, {"seed": 1})
+    assert run_mission(other, record=False).report["sim_time_s"] != ra["sim_time_s"]
