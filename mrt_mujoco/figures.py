@@ -102,6 +102,8 @@ def turn_scenario(base: Scenario | None = None) -> Scenario:
             "robots": {"count": 1, "start": {"poses": [[0.0, 0.0, 0.0]]}},
             "payload": {"shape": "box", "size": [0.05, 0.05], "pose": [1.3, 0.7, 0.0]},
             "goal": {"position": [1.3, 0.7]},
+            # One robot turning in place: no cage is needed.
+            "controller": {"formation": {"require_cage": False}},
         },
         source="<turn in place>",
     )

@@ -320,7 +320,6 @@ class Scenario(_Config):
                 raise _KeyError(f"{key}.position", "the obstacle overlaps the payload")
             if _dist(ob.position, self.goal.position) < ob.radius:
                 raise _KeyError("goal.position", f"the goal lies inside obstacle {k}")
-        self._check_cage()
         start = self.robots.start
         if isinstance(start, RegionStart):
             (x0, y0), (x1, y1) = start.region
@@ -328,6 +327,7 @@ class Scenario(_Config):
                 raise _KeyError("robots.start.region", "the region leaves the arena")
         else:
             self._check_poses(start.poses)
+        self._check_cage()
         return self
 
     def _check_cage(self) -> None:

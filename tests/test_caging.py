@@ -341,6 +341,7 @@ def test_analysis_section_uses_the_scenario(
     data = yaml.safe_load((SCENARIOS / "box.yaml").read_text())
     data["robots"]["count"] = 4
     data["payload"]["size"] = [0.18, 0.05]
+    data["controller"] = {"formation": {"require_cage": False}}
     path = tmp_path / "thin.yaml"
     path.write_text(yaml.safe_dump(data))
     assert analysis.main(["--json", "--scenario", str(path)]) == 0

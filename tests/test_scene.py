@@ -128,6 +128,7 @@ def _push_scenario():
             "name": "push",
             "arena": {"size": [3.0, 1.0]},
             "robots": {"count": 1, "start": {"poses": [[-1.0, 0.0, 0.0]]}},
+            "controller": {"formation": {"require_cage": False}},
             "payload": {
                 "shape": "box",
                 "size": [half, half],

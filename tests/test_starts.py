@@ -18,6 +18,7 @@ from mrt_mujoco.starts import MIN_START_SEPARATION, START_CLEARANCE, start_poses
 def _crowded(hexagon_dict, count=10, region=((-1.5, -0.9), (0.3, 0.9))):
     """The hexagon scenario with a start region that covers the obstacles and the payload."""
     hexagon_dict["robots"] = {"count": count, "start": {"region": [list(p) for p in region]}}
+    hexagon_dict["controller"] = {"formation": {"require_cage": False}}
     return scenario_from_dict(hexagon_dict)
 
 
@@ -86,6 +87,7 @@ def test_same_seed_same_starts_and_different_seed_different_starts(hexagon_dict)
 def test_given_poses_are_used_as_they_are(hexagon_dict):
     poses = [[-1.4, -0.5, 0.1], [-1.4, 0.0, -2.0], [-1.4, 0.5, 3.0]]
     hexagon_dict["robots"] = {"count": 3, "start": {"poses": poses}}
+    hexagon_dict["controller"] = {"formation": {"require_cage": False}}
     scenario = scenario_from_dict(hexagon_dict)
     np.testing.assert_array_equal(start_poses(scenario), np.array(poses))
     np.testing.assert_array_equal(start_poses(scenario, seed=7), np.array(poses))
