@@ -4,8 +4,8 @@ The seed assumes local minima away (section III, "Local minima in Potential Fiel
 argument needs the attractive gain to dominate, which cannot hold near an obstacle that lies
 exactly between a robot and its slot, where attraction and repulsion cancel. Here a robot
 that has made no progress toward its target for ``window`` seconds while still far from it is
-declared stuck, and a tangential escape field (the repulsive direction turned by 90 degrees,
-toward the side of the target) is added until it makes progress again. The escape field is
+declared stuck, and a tangential escape field (its total repulsive force turned by 90
+degrees, toward the side of the target) is added until it makes progress again. The escape field is
 not a gradient: it is the one non-potential term of the approach.
 """
 
@@ -51,25 +51,26 @@ def update_progress(
 def escape_force(
     p: np.ndarray,
     targets: np.ndarray,
-    obstacle_centers: np.ndarray,
+    repulsion: np.ndarray,
     escaping: np.ndarray,
     gain: float,
 ) -> np.ndarray:
-    """Tangential escape force (N, 2) around each escaping robot's nearest obstacle.
+    """Tangential escape force (N, 2) for the escaping robots.
 
-    The force is perpendicular to the line from the obstacle to the robot, of magnitude
-    ``gain``, turned toward the side on which the target lies (counter-clockwise when the
-    target is exactly behind the obstacle). Robots not escaping, or with no obstacle, get 0.
+    The force is perpendicular to the robot's total repulsive force (whatever causes the
+    minimum: an obstacle, other robots, the payload's border), of magnitude ``gain``, turned
+    toward the side on which the target lies (counter-clockwise about the repulsion when the
+    target is exactly behind it). Without any repulsion it is perpendicular to the line to the
+    target. Robots not escaping get 0.
     """
     out = np.zeros_like(p, dtype=float)
-    if not np.any(escaping) or len(obstacle_centers) == 0:
+    if not np.any(escaping):
         return out
-    rel = p[:, None, :] - np.asarray(obstacle_centers)[None, :, :]
-    nearest = np.argmin(np.einsum("nkd,nkd->nk", rel, rel), axis=1)
-    away = rel[np.arange(p.shape[0]), nearest]
+    to_target = targets - p
+    strength = norms(repulsion)[:, None]
+    away = np.where(strength > 1e-9, repulsion, -to_target)
     away = away / np.maximum(norms(away)[:, None], 1e-12)
     tangent = np.column_stack([-away[:, 1], away[:, 0]])  # counter-clockwise
-    to_target = targets - p
     side = np.sign(np.einsum("nd,nd->n", tangent, to_target))
     side = np.where(side == 0, 1.0, side)
     return np.where(escaping[:, None], gain * side[:, None] * tangent, 0.0)

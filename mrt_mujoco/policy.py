@@ -86,11 +86,11 @@ class SeedPolicy:
         self.active = np.ones(self.n, dtype=bool)
         self._pid = pid.PidState.zeros(self.n)
         self._slot_of: np.ndarray | None = None  # ring index of each robot, -1 if inactive
-        self._ring_size = self.n
         self._adjacency = np.zeros((self.n, self.n), dtype=bool)
         self._desired = np.zeros((self.n, self.n))
         self._holding = np.zeros(self.n, dtype=bool)
         self._closing = np.zeros(self.n, dtype=bool)
+        self._reached_staging = np.zeros(self.n, dtype=bool)
         self._progress: local_minima.ProgressState | None = None
         self.escaping = np.zeros(self.n, dtype=bool)
         self.failed: list[int] = []
@@ -100,28 +100,26 @@ class SeedPolicy:
     def mode(self) -> Mode:
         return self.state.mode
 
-    def _ring(self, payload_pose: np.ndarray) -> np.ndarray:
-        """The ring's slots around the payload, in ring order (one per robot assigned)."""
-        return potential_fields.slot_positions(
-            payload_pose[:2],
-            float(payload_pose[2]),
-            self._ring_size,
-            self._radius,
-        )
+    def slots(self, xy: np.ndarray) -> np.ndarray:
+        """Each robot's slot (N, 2); an inactive robot's own position.
 
-    def slots(self, payload_pose: np.ndarray, xy: np.ndarray) -> np.ndarray:
-        """Each robot's slot (N, 2) around the payload; an inactive robot's own position."""
+        The ring is laid around the payload where it was when the slots were assigned, and
+        stays there: were it to follow the payload, a robot that bumps the payload would move
+        every slot, and the robots chasing their slots could shove it across the arena.
+        """
         if self._slot_of is None:
             raise RuntimeError("slots are assigned on the first call")
         out = xy.copy()
-        out[self.active] = self._ring(payload_pose)[self._slot_of[self.active]]
+        out[self.active] = self._ring_xy[self._slot_of[self.active]]
         return out
 
     def _assign(self, xy: np.ndarray, payload: np.ndarray) -> None:
         """Assign the active robots to the ring's slots and set the formation's graph."""
         act = np.nonzero(self.active)[0]
-        self._ring_size = act.size
-        ring = self._ring(payload)
+        self._ring_centre = payload[:2].copy()
+        self._ring_xy = ring = potential_fields.slot_positions(
+            payload[:2], float(payload[2]), act.size, self._radius
+        )
         self._slot_of = np.full(self.n, -1)
         # Robots take slots by minimum total distance, not by index.
         self._slot_of[act] = potential_fields.assign_slots(xy[act], ring)
@@ -180,7 +178,7 @@ class SeedPolicy:
         active = obs.get("robot_active")
         if active is not None and not np.array_equal(active, self.active):
             self._robots_failed(np.asarray(active, dtype=bool), xy, payload, time)
-        slots = self.slots(payload, xy)
+        slots = self.slots(xy)
         measures = Measures(
             time=time,
             max_slot_error=float(np.max(norms(xy - slots))),
@@ -239,15 +237,22 @@ class SeedPolicy:
         the border's push would hold the robot off its slot. Each robot therefore first goes
         to a staging point on the same ray just outside that range, with the border field on
         (it keeps robots from cutting through the payload on their way round); from there it
-        closes in radially on its slot with the border field off.
+        closes in radially on its slot with the border field off. A robot already on its slot's
+        ray, outside the ring, closes in straight away (its staging point may be blocked, and
+        the straight line to the slot does not cross the payload).
         """
         c = self._c
-        rel = slots - payload[:2]
+        rel = slots - self._ring_centre
         staging = slots + rel * (self._staging_radius / self._radius - 1.0)
+        ray = rel / self._radius
+        offset = xy - self._ring_centre
+        along = np.einsum("nd,nd->n", offset, ray)
+        across = np.abs(offset[:, 0] * ray[:, 1] - offset[:, 1] * ray[:, 0])
+        on_ray = (along > self._radius) & (across < STAGING_TOLERANCE)
         was_closing = self._closing
-        self._closing = was_closing | (norms(xy - staging) < STAGING_TOLERANCE)
+        self._reached_staging |= norms(xy - staging) < STAGING_TOLERANCE
+        self._closing = self._reached_staging | on_ray
         target = np.where(self._closing[:, None], slots, staging)
-        force_escape = self._escape(xy, target, time, self._closing & ~was_closing)
         force = potential_fields.approach_force(
             xy,
             target,
@@ -259,7 +264,8 @@ class SeedPolicy:
             c.fields,
             payload_border=np.where(self._closing, 0.0, 1.0),
         )
-        force = force + force_escape
+        repulsion = force - potential_fields.attractive_force(xy, target, c.fields.k_attract)
+        force = force + self._escape(xy, target, repulsion, time, self._closing & ~was_closing)
         heading = np.arctan2(force[:, 1], force[:, 0])
         omega, self._pid = pid.heading_pid(heading, theta, self._pid, c.pid, self._dt)
         error = pid.wrap_angle(heading - theta)
@@ -279,7 +285,12 @@ class SeedPolicy:
         return v, omega, heading
 
     def _escape(
-        self, xy: np.ndarray, target: np.ndarray, time: float, retargeted: np.ndarray
+        self,
+        xy: np.ndarray,
+        target: np.ndarray,
+        repulsion: np.ndarray,
+        time: float,
+        retargeted: np.ndarray,
     ) -> np.ndarray:
         """Tangential escape force for robots stuck in a local minimum (local_minima.py)."""
         cfg = self._c.escape
@@ -299,7 +310,7 @@ class SeedPolicy:
         self._progress, self.escaping = local_minima.update_progress(
             self._progress, dist, time, cfg
         )
-        return local_minima.escape_force(xy, target, self._obstacle_xy, self.escaping, cfg.gain)
+        return local_minima.escape_force(xy, target, repulsion, self.escaping, cfg.gain)
 
     def _safe(
         self, xy: np.ndarray, theta: np.ndarray, v: np.ndarray, w: np.ndarray

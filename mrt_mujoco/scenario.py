@@ -180,7 +180,9 @@ class FieldConfig(_Config):
     k_robot: NonNegative = 0.0005
     robot_range: Positive = 0.08
     k_payload: NonNegative = 0.002
-    payload_range: Positive = 0.12
+    # Wide enough that robots going round the payload pass outside the robots already at
+    # their slots (slot radius + the robots' repulsion range).
+    payload_range: Positive = 0.25
 
 
 class EscapeConfig(_Config):
