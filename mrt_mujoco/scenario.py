@@ -338,7 +338,7 @@ class Scenario(_Config):
 
         p, n = self.payload, self.robots.count
         rho = caging.ring_radius(p.circumradius, ROBOT_RADIUS, self.controller.formation.cage_gap)
-        fit = caging.max_robots_on_ring(rho, ROBOT_RADIUS)
+        fit = caging.max_robots_on_ring(rho, ROBOT_RADIUS, caging.RING_CLEARANCE)
         if n > fit:
             raise _KeyError(
                 "robots.count",
