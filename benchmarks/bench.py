@@ -1,0 +1,672 @@
+"""Speed of the simulation: bare physics against the closed loop, recording, and team size.
+
+``python benchmarks/bench.py [--json] [--quick] [--out FILE]`` prints a table (with ``--json``
+one JSON object) of:
+
+* ``physics_steps_per_s``: bare ``mujoco.mj_step`` on the hexagon scene, replaying from the same
+  initial state the controls a mission applied, so the contact load is the mission's
+  (``physics_steps_per_s_idle``: the same number of steps with the robots standing still).
+* ``pipeline_steps_per_s``: the closed loop of ``run_mission(record=False)`` (dm_control
+  ``env.step``, ``SeedPolicy``, ``Monitor``) in physics steps per second, start-up excluded;
+  ``pipeline_recording_steps_per_s`` with the rerun ``Recorder``, its final bulk send included.
+* ``overhead_ratio``: pipeline over bare physics (1.0: no overhead).
+* ``mission_*``: ``python -m mrt_mujoco.run scenarios/hexagon.yaml --quiet`` in a subprocess
+  (best and median of several), its peak RSS and the size of its ``recording.rrd``.
+* ``breakdown_us_per_step``: where a control step's time goes (perf_counter around each part).
+* ``scaling``: 6 to 48 robots on hexagon scenarios scaled to fit them (:func:`scaled_dict`).
+
+Progress notes go to stderr. Timings are wall-clock and noisy on a busy machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import copy
+import json
+import math
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import yaml  # noqa: E402
+
+from mrt_mujoco import mission  # noqa: E402
+from mrt_mujoco.scenario import (  # noqa: E402
+    ROBOT_RADIUS,
+    FormationConfig,
+    Scenario,
+    SimConfig,
+    SupervisorConfig,
+    scenario_from_dict,
+)
+from mrt_mujoco.scene import build_scene  # noqa: E402
+
+HEXAGON = REPO / "scenarios" / "hexagon.yaml"
+SCALING_ROBOTS = (6, 12, 24, 48)
+QUICK_ROBOTS = (6, 12)
+# Simulated seconds over which every team's realtime factor is also given (comparable even
+# when missions end at different times); the whole run in --quick.
+WINDOW_S = 20.0
+QUICK_SIM_S = 10.0
+# Upper bound on a scaled mission's simulated time (its budgets grow with the ring).
+SCALING_SIM_CAP_S = 400.0
+MIB = 2.0**20
+
+
+# --------------------------------------------------------------------------- scenarios
+
+
+def load_base() -> dict[str, Any]:
+    """``scenarios/hexagon.yaml`` as parsed YAML."""
+    return yaml.safe_load(HEXAGON.read_text())
+
+
+def _ring_extra(base: dict[str, Any]) -> float:
+    """What the cage ring's radius adds to the payload's circumradius: robot radius + gap."""
+    formation = base.get("controller", {}).get("formation", {})
+    return ROBOT_RADIUS + float(formation.get("cage_gap", FormationConfig().cage_gap))
+
+
+def payload_circumradius_for(n: int, base: dict[str, Any]) -> float:
+    """Smallest circumradius (mm-rounded, at least the base's) that fits ``n`` on the ring.
+
+    Neighbouring slots ``2 rho sin(pi/n)`` apart keep the base team's spacing (0.265 m for six
+    robots round a 0.2 m hexagon), with ``rho = R + robot radius + cage_gap``.
+    """
+    r0 = float(base["payload"]["size"])
+    n0 = int(base["robots"]["count"])
+    extra = _ring_extra(base)
+    spacing = 2.0 * (r0 + extra) * math.sin(math.pi / n0)
+    r = spacing / (2.0 * math.sin(math.pi / n)) - extra
+    return max(r0, math.ceil(round(r * 1000, 6)) / 1000)
+
+
+def scaled_dict(
+    n: int,
+    base: dict[str, Any] | None = None,
+    mass_scaling: str = "robots",
+    sim_cap: float = SCALING_SIM_CAP_S,
+) -> dict[str, Any]:
+    """The base scenario grown for ``n`` robots; ``n`` equal to the base's count gives the base.
+
+    The payload's circumradius grows by ``g`` (:func:`payload_circumradius_for`); the start
+    region grows by ``2 g`` in height and widens to keep the base's area per robot (robots are
+    drawn 0.185 m apart); obstacles keep their offsets east of the region (heights scaled with
+    it); the payload keeps its clearance to them and the goal its offset from the payload, on
+    the far side of the arena, which grows to hold all that with the base's margins plus ``g``.
+    The payload's mass grows with the team (``mass_scaling="robots"``: the same floor friction
+    per robot as the base) or with its area (``"area"``, which outgrows the team: at 48 robots
+    24 kg, 59 N of floor friction, where a 0.14 kg robot's wheels push with under 1.4 N). The
+    approach budget and the time limit grow with the ring's radius (the robots drive round it),
+    the time limit capped at ``sim_cap`` s.
+    """
+    base = load_base() if base is None else base
+    d = copy.deepcopy(base)
+    n0 = int(base["robots"]["count"])
+    if n == n0:
+        return d
+    r0 = float(base["payload"]["size"])
+    r = payload_circumradius_for(n, base)
+    g = r - r0
+    (x0, y0), (x1, y1) = base["robots"]["start"]["region"]
+    w0, h0 = x1 - x0, y1 - y0
+    per_robot = (w0 - 2 * ROBOT_RADIUS) * (h0 - 2 * ROBOT_RADIUS) / n0
+    h = h0 + 2 * g
+    w = max(w0, math.ceil(100 * (2 * ROBOT_RADIUS + per_robot * n / (h - 2 * ROBOT_RADIUS))) / 100)
+    sx0, sy0 = base["arena"]["size"]
+    sx, sy = sx0 + (w - w0) + 2 * g, sy0 + 2 * g
+    nx0 = -sx / 2 + (x0 + sx0 / 2)  # the region keeps its margin to the west edge
+    nx1 = nx0 + w
+    shift = nx1 - x1  # everything east of the region moves with its east edge
+    yc = (y0 + y1) / 2
+
+    def rd(v: float) -> float:
+        return round(v, 4)
+
+    px, py, pyaw = base["payload"]["pose"]
+    npx = px + shift + g
+    gx, gy = base["goal"]["position"]
+    d["name"] = f"{base['name']}-{n}"
+    d["arena"]["size"] = [rd(sx), rd(sy)]
+    d["robots"] = {
+        "count": n,
+        "start": {"region": [[rd(nx0), rd(yc - h / 2)], [rd(nx1), rd(yc + h / 2)]]},
+    }
+    p = d["payload"]
+    p["size"] = r
+    area = (r / r0) ** 2
+    p["mass"] = rd(p["mass"] * (area if mass_scaling == "area" else n / n0))
+    p["pose"] = [rd(npx), py, pyaw]
+    for ob in d.get("obstacles", []):
+        ox, oy = ob["position"]
+        ob["position"] = [rd(ox + shift), rd(yc + (oy - yc) * h / h0)]
+    d["goal"]["position"] = [rd(npx + (gx - px)), gy]
+    extra = _ring_extra(base)
+    k = (r + extra) / (r0 + extra)
+    sim = d.setdefault("sim", {})
+    sup = d.setdefault("controller", {}).setdefault("supervisor", {})
+    approach0 = float(sup.get("approach_time", SupervisorConfig().approach_time))
+    limit0 = float(sim.get("time_limit", SimConfig().time_limit))
+    sup["approach_time"] = rd(approach0 * k)
+    sim["time_limit"] = rd(min(sim_cap, limit0 + approach0 * (k - 1)))
+    return d
+
+
+def with_time_limit(data: dict[str, Any], seconds: float | None) -> Scenario:
+    """Validate a scenario dict, with its time limit replaced by ``seconds`` if given."""
+    data = copy.deepcopy(data)
+    if seconds is not None:
+        data.setdefault("sim", {})["time_limit"] = seconds
+    return scenario_from_dict(data, f"<bench {data['name']}>")
+
+
+# --------------------------------------------------------------------------- measurements
+
+
+def note(message: str) -> None:
+    """A progress line on stderr."""
+    print(f"[bench] {message}", file=sys.stderr, flush=True)
+
+
+@dataclass
+class Run:
+    """One ``run_mission`` call with a wall-clock stamp after every control step."""
+
+    report: dict[str, Any]
+    stamps: np.ndarray  # perf_counter after each control step
+    sim_times: np.ndarray  # simulated time after each control step (s)
+    ctrl: np.ndarray | None  # (steps, nu) controls applied during each step, if captured
+    final_qpos: np.ndarray
+    returned: float  # perf_counter when run_mission returned
+    substeps: int
+    timers: Timers | None = None  # wall time of the instrumented parts
+
+    @property
+    def steps(self) -> int:
+        return len(self.stamps)
+
+    @property
+    def physics_steps(self) -> int:
+        return self.steps * self.substeps
+
+    def loop_seconds(self) -> float:
+        """Wall time of the control loop plus the run's deferred work, start-up excluded.
+
+        The first step (after reset and set-up) is charged at the mean of the others; the time
+        after the last step (the recorder's bulk send, the monitor's summary) is included.
+        """
+        n = self.steps
+        if n < 2:
+            raise RuntimeError("the mission ended before its second control step")
+        per_step = (self.stamps[-1] - self.stamps[0]) / (n - 1)
+        return per_step * n + (self.returned - self.stamps[-1])
+
+    def window_rtf(self, window: float) -> tuple[float, float]:
+        """(simulated span, realtime factor) over the first ``window`` simulated seconds."""
+        k = int(np.searchsorted(self.sim_times, self.sim_times[0] + window))
+        k = min(max(k, 1), self.steps - 1)
+        span = float(self.sim_times[k] - self.sim_times[0])
+        return span, span / float(self.stamps[k] - self.stamps[0])
+
+
+class Timers:
+    """Accumulated wall time of wrapped callables."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = defaultdict(float)
+        self.calls: dict[str, int] = defaultdict(int)
+
+    def wrap(self, name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
+        seconds, calls = self.seconds, self.calls
+
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            t = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                seconds[name] += time.perf_counter() - t
+                calls[name] += 1
+
+        return timed
+
+
+@contextlib.contextmanager
+def instrumented(timers: Timers) -> Iterator[None]:
+    """Time the parts of ``run_mission``'s loop by wrapping what ``mission`` builds."""
+    names = ("make_environment", "SeedPolicy", "Monitor", "Recorder", "health_problem")
+    orig = {name: getattr(mission, name) for name in names}
+
+    def make_environment(*args: Any, **kwargs: Any) -> Any:
+        tenv = orig["make_environment"](*args, **kwargs)
+        env, physics, task = tenv.env, tenv.physics, tenv.task
+        env.step = timers.wrap("env_step", env.step)
+        physics.step = timers.wrap("physics", physics.step)
+        task.after_step = timers.wrap("contacts", task.after_step)
+        task.get_observation = timers.wrap("observation", task.get_observation)
+        return tenv
+
+    class Policy(orig["SeedPolicy"]):  # type: ignore[misc, valid-type]
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            f = getattr(self, "_filter", None)
+            if f is not None:
+                f.filter = timers.wrap("safety_filter", f.filter)
+                if hasattr(f, "_solve"):
+                    f._solve = timers.wrap("safety_qp", f._solve)
+
+        def __call__(self, obs: Any) -> Any:
+            t = time.perf_counter()
+            try:
+                return super().__call__(obs)
+            finally:
+                timers.seconds["policy"] += time.perf_counter() - t
+
+    class Monitor(orig["Monitor"]):  # type: ignore[misc, valid-type]
+        def update(self, *args: Any, **kwargs: Any) -> None:
+            t = time.perf_counter()
+            super().update(*args, **kwargs)
+            timers.seconds["monitor_update"] += time.perf_counter() - t
+
+        def summary(self, dt: float) -> dict:
+            t = time.perf_counter()
+            out = super().summary(dt)
+            timers.seconds["monitor_summary"] += time.perf_counter() - t
+            return out
+
+    class Recorder(orig["Recorder"]):  # type: ignore[misc, valid-type]
+        def append(self, *args: Any, **kwargs: Any) -> None:
+            t = time.perf_counter()
+            super().append(*args, **kwargs)
+            timers.seconds["recorder_append"] += time.perf_counter() - t
+
+        def close(self) -> None:
+            t = time.perf_counter()
+            super().close()
+            timers.seconds["recorder_close"] += time.perf_counter() - t
+
+    patched = {
+        "make_environment": make_environment,
+        "SeedPolicy": Policy,
+        "Monitor": Monitor,
+        "Recorder": Recorder,
+        "health_problem": timers.wrap("health_check", orig["health_problem"]),
+    }
+    try:
+        for name, value in patched.items():
+            setattr(mission, name, value)
+        yield
+    finally:
+        for name, value in orig.items():
+            setattr(mission, name, value)
+
+
+def run_timed(
+    scenario: Scenario,
+    out_dir: Path | None = None,
+    record: bool = False,
+    capture: bool = False,
+    instrument: bool = False,
+) -> Run:
+    """Run the mission as ``run_mission`` does, stamping the wall clock after every step."""
+    stamps: list[float] = []
+    sims: list[float] = []
+    ctrls: list[np.ndarray] = []
+    physics_ref: list[Any] = []
+
+    def on_step(physics: Any, _step: Any) -> None:
+        stamps.append(time.perf_counter())
+        data = physics.data
+        sims.append(float(data.time))
+        if capture:
+            ctrls.append(np.array(data.ctrl))
+        if not physics_ref:
+            physics_ref.append(physics)
+
+    timers = Timers()
+    with instrumented(timers) if instrument else contextlib.nullcontext():
+        result = mission.run_mission(scenario, out_dir=out_dir, record=record, on_step=on_step)
+    returned = time.perf_counter()
+    if not physics_ref:
+        raise RuntimeError(f"{scenario.name}: the mission made no control step")
+    return Run(
+        report=result.report,
+        stamps=np.array(stamps),
+        sim_times=np.array(sims),
+        ctrl=np.stack(ctrls) if capture else None,
+        final_qpos=np.array(physics_ref[0].data.qpos),
+        returned=returned,
+        substeps=scenario.sim.substeps,
+        timers=timers if instrument else None,
+    )
+
+
+def replay(
+    model: mujoco.MjModel, ctrl: np.ndarray, substeps: int, repeats: int
+) -> tuple[float, np.ndarray]:
+    """Best wall time of bare ``mj_step`` over a control sequence from the model's initial state.
+
+    Returns the seconds and the final qpos (of the last repetition).
+    """
+    data = mujoco.MjData(model)
+    best = math.inf
+    for _ in range(repeats):
+        mujoco.mj_resetData(model, data)
+        t = time.perf_counter()
+        for c in ctrl:
+            data.ctrl[:] = c
+            mujoco.mj_step(model, data, substeps)
+        best = min(best, time.perf_counter() - t)
+    return best, np.array(data.qpos)
+
+
+def cli_mission(scenario_path: Path, out_dir: Path) -> tuple[dict[str, Any], float]:
+    """``python -m mrt_mujoco.run SCENARIO --out DIR --quiet`` in a subprocess.
+
+    Returns its report and its peak resident set (MiB, ``ru_maxrss`` of that process).
+    """
+    cmd = [sys.executable, "-m", "mrt_mujoco.run", str(scenario_path), "--out", str(out_dir)]
+    cmd.append("--quiet")
+    with tempfile.TemporaryFile() as err:
+        proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=err)
+        _, status, usage = os.wait4(proc.pid, 0)
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        if proc.returncode not in (0, 1):
+            err.seek(0)
+            raise RuntimeError(
+                f"{' '.join(cmd)} exited with {proc.returncode}: {err.read().decode()[-2000:]}"
+            )
+    rss = usage.ru_maxrss / (MIB if sys.platform == "darwin" else 1024.0)
+    report = json.loads((out_dir / "report.json").read_text())
+    return report, rss
+
+
+def per_step_breakdown(run: Run) -> dict[str, float]:
+    """Microseconds per control step of each instrumented part of an instrumented run."""
+    timers = run.timers if run.timers is not None else Timers()
+    t = defaultdict(float, timers.seconds)
+    n = run.steps
+    env_other = t["env_step"] - t["physics"] - t["contacts"] - t["observation"]
+    parts = {
+        "physics_mj_step": t["physics"],
+        "env_observation": t["observation"],
+        "env_contacts": t["contacts"],
+        "env_other": env_other,
+        "policy_without_filter": t["policy"] - t["safety_filter"],
+        "safety_filter_check": t["safety_filter"] - t["safety_qp"],
+        "safety_filter_qp": t["safety_qp"],
+        "monitor_update": t["monitor_update"],
+        "monitor_summary": t["monitor_summary"],
+        "recorder_append": t["recorder_append"],
+        "recorder_close": t["recorder_close"],
+        "health_check": t["health_check"],
+    }
+    total = run.loop_seconds()
+    parts["loop_other"] = total - sum(parts.values())
+    out = {k: round(1e6 * v / n, 2) for k, v in parts.items()}
+    out["total"] = round(1e6 * total / n, 2)
+    out["safety_qp_step_fraction"] = round(timers.calls["safety_qp"] / n, 4)
+    return out
+
+
+# --------------------------------------------------------------------------- the benchmark
+
+
+def machine() -> dict[str, Any]:
+    """What the numbers were measured on."""
+    cpu = platform.processor()
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    info: dict[str, Any] = {
+        "platform": platform.platform(),
+        "processor": cpu or platform.machine(),
+        "cpu_count": os.cpu_count(),
+        "python": platform.python_version(),
+        "mujoco": mujoco.__version__,
+        "numpy": np.__version__,
+    }
+    with contextlib.suppress(AttributeError, OSError):
+        info["load_average_1min"] = round(os.getloadavg()[0], 2)
+    return info
+
+
+def bench_hexagon(quick: bool, tmp: Path) -> dict[str, Any]:
+    """Physics, pipeline, recording and CLI mission numbers of the hexagon scenario.
+
+    The measurements are interleaved in rounds (bare physics, idle physics, loop, recording
+    loop, CLI mission), so that a busy spell of the machine does not fall on one kind only;
+    each number is the best over the rounds, and the details give the median.
+    """
+    scenario = with_time_limit(load_base(), None)
+    substeps = scenario.sim.substeps
+    rounds = 2 if quick else 5
+    note("hexagon: mission capturing the controls")
+    captured = run_timed(scenario, capture=True)
+    assert captured.ctrl is not None
+    steps = captured.physics_steps
+    model = build_scene(scenario).model
+    idle_ctrl = np.zeros_like(captured.ctrl)
+    rates: dict[str, list[float]] = defaultdict(list)
+    reports, rss = [], []
+    replay_error = 0.0
+    for k in range(rounds):
+        note(f"hexagon: round {k + 1}/{rounds} (physics, loop, recording loop, CLI mission)")
+        seconds, qpos = replay(model, captured.ctrl, substeps, 1)
+        replay_error = max(replay_error, float(np.max(np.abs(qpos - captured.final_qpos))))
+        rates["physics"].append(steps / seconds)
+        rates["idle"].append(steps / replay(model, idle_ctrl, substeps, 1)[0])
+        run = run_timed(scenario)
+        rates["pipeline"].append(run.physics_steps / run.loop_seconds())
+        run = run_timed(scenario, out_dir=tmp / f"pipeline-{k}", record=True)
+        rates["recording"].append(run.physics_steps / run.loop_seconds())
+        report, peak = cli_mission(HEXAGON, tmp / f"cli-{k}")
+        reports.append(report)
+        rss.append(peak)
+    note("hexagon: instrumented recording run (breakdown per control step)")
+    profiled = run_timed(scenario, out_dir=tmp / "profiled", record=True, instrument=True)
+    rrd = tmp / f"cli-{rounds - 1}" / "recording.rrd"
+    best = {key: max(values) for key, values in rates.items()}
+    rtf = [float(r["realtime_factor"]) for r in reports]
+    walls = [float(r["wall_time_s"]) for r in reports]
+    return {
+        "physics_steps_per_s": round(best["physics"], 1),
+        "physics_steps_per_s_idle": round(best["idle"], 1),
+        "pipeline_steps_per_s": round(best["pipeline"], 1),
+        "pipeline_recording_steps_per_s": round(best["recording"], 1),
+        "overhead_ratio": round(best["pipeline"] / best["physics"], 4),
+        "recording_overhead_ratio": round(best["recording"] / best["physics"], 4),
+        "mission_realtime_factor": max(rtf),
+        "mission_realtime_factor_median": round(statistics.median(rtf), 2),
+        "mission_wall_s": min(walls),
+        "mission_wall_s_median": round(statistics.median(walls), 3),
+        "mission_repetitions": rounds,
+        "mission_success": all(r["success"] for r in reports),
+        "mission_sim_s": float(reports[0]["sim_time_s"]),
+        "peak_rss_mb": round(max(rss), 1),
+        "rrd_mb": round(rrd.stat().st_size / MIB, 3),
+        "breakdown_us_per_step": per_step_breakdown(profiled),
+        "details": {
+            "timestep_s": scenario.sim.timestep,
+            "substeps": substeps,
+            "control_steps": captured.steps,
+            "physics_steps": steps,
+            "rounds": rounds,
+            "median_steps_per_s": {
+                key: round(statistics.median(values), 1) for key, values in rates.items()
+            },
+            "mission_realtime_factor_all": rtf,
+            "replay_max_qpos_error": replay_error,
+        },
+    }
+
+
+def bench_scaling(
+    robots: tuple[int, ...], sim_limit: float | None, window: float, tmp: Path, mass: str
+) -> list[dict[str, Any]]:
+    """One recorded, instrumented mission per team size, and bare physics over its controls."""
+    base = load_base()
+    rows = []
+    for n in robots:
+        data = scaled_dict(n, base, mass_scaling=mass)
+        scenario = with_time_limit(data, sim_limit)
+        note(f"scaling: {n} robots, up to {scenario.sim.time_limit:g} s simulated")
+        run = run_timed(
+            scenario, out_dir=tmp / f"scaling-{n}", record=True, capture=True, instrument=True
+        )
+        assert run.ctrl is not None
+        model = build_scene(scenario).model
+        physics_s, qpos = replay(model, run.ctrl, scenario.sim.substeps, 1)
+        rrd = tmp / f"scaling-{n}" / "recording.rrd"
+        report = run.report
+        span, window_rtf = run.window_rtf(window)
+        sim = float(run.sim_times[-1])
+        loop = run.loop_seconds()
+        rows.append(
+            {
+                "robots": n,
+                "realtime_factor": report["realtime_factor"],
+                "success": bool(report["success"]),
+                "result": report["result"],
+                "reason": report["reason"],
+                "sim_time_s": report["sim_time_s"],
+                "wall_time_s": report["wall_time_s"],
+                "physics_realtime_factor": round(sim / physics_s, 2),
+                "loop_realtime_factor": round(sim / loop, 2),
+                "physics_share": round(physics_s / loop, 3),
+                "window_s": round(span, 3),
+                "realtime_factor_window": round(window_rtf, 2),
+                "control_steps": run.steps,
+                "payload_circumradius_m": data["payload"]["size"],
+                "payload_mass_kg": data["payload"]["mass"],
+                "arena_m": data["arena"]["size"],
+                "rrd_mb": round(rrd.stat().st_size / MIB, 3) if rrd.exists() else None,
+                "replay_max_qpos_error": float(np.max(np.abs(qpos - run.final_qpos))),
+                "breakdown_us_per_step": per_step_breakdown(run),
+            }
+        )
+    return rows
+
+
+def run_benchmark(quick: bool = False, mass: str = "robots") -> dict[str, Any]:
+    """Every measurement, as one JSON-ready dict."""
+    t0 = time.perf_counter()
+    info = machine()
+    with tempfile.TemporaryDirectory(prefix="mrt-bench-") as d:
+        tmp = Path(d)
+        result = bench_hexagon(quick, tmp)
+        robots = QUICK_ROBOTS if quick else SCALING_ROBOTS
+        limit = QUICK_SIM_S if quick else None
+        window = QUICK_SIM_S if quick else WINDOW_S
+        result["scaling"] = bench_scaling(robots, limit, window, tmp, mass)
+    result["scaling_mass"] = mass
+    result["machine"] = info
+    result["quick"] = quick
+    result["bench_wall_s"] = round(time.perf_counter() - t0, 1)
+    return result
+
+
+def table(result: dict[str, Any]) -> str:
+    """The result as readable text."""
+    r = result
+    m = r["machine"]
+    load = f", load {m['load_average_1min']}" if "load_average_1min" in m else ""
+    lines = [
+        f"machine: {m['processor']}, {m['cpu_count']} cpus, python {m['python']}, "
+        f"mujoco {m['mujoco']}, numpy {m['numpy']}{load}",
+        "",
+        "hexagon (6 robots)                        physics steps/s",
+        f"  bare mj_step, mission's controls      {r['physics_steps_per_s']:>12,.0f}",
+        f"  bare mj_step, robots idle             {r['physics_steps_per_s_idle']:>12,.0f}",
+        f"  closed loop, no recording             {r['pipeline_steps_per_s']:>12,.0f}",
+        f"  closed loop, recording                {r['pipeline_recording_steps_per_s']:>12,.0f}",
+        f"  overhead ratio (loop / physics)       {r['overhead_ratio']:>12.3f}",
+        "",
+        f"mission (python -m mrt_mujoco.run, best / median of {r['mission_repetitions']}): "
+        f"{r['mission_realtime_factor']:.1f}x / {r['mission_realtime_factor_median']:.1f}x "
+        f"real time, {r['mission_wall_s']:.2f} s / {r['mission_wall_s_median']:.2f} s wall "
+        f"for {r['mission_sim_s']:.1f} s simulated; peak RSS {r['peak_rss_mb']:.0f} MiB, "
+        f"recording {r['rrd_mb']:.2f} MiB",
+        "",
+        "per control step (us), recording run:",
+    ]
+    b = r["breakdown_us_per_step"]
+    total = b["total"]
+    for key, value in b.items():
+        if key != "safety_qp_step_fraction":
+            lines.append(f"  {key:<24}{value:>10.1f}  {100 * value / total:5.1f} %")
+    qp = 100 * b["safety_qp_step_fraction"]
+    lines.append(f"  (the safety filter solved its QP on {qp:.0f} % of the steps)")
+    lines += [
+        "",
+        "scaling (recorded missions; rtf = simulated / wall seconds)",
+        f"  {'N':>3} {'R m':>6} {'kg':>5} {'ok':>3} {'sim s':>7} {'wall s':>7} {'rtf':>7} "
+        f"{'rtf win':>8} {'phys rtf':>9} {'phys %':>7} {'filter %':>9}  result",
+    ]
+    for s in r["scaling"]:
+        sb = s["breakdown_us_per_step"]
+        filt = 100 * (sb["safety_filter_check"] + sb["safety_filter_qp"]) / sb["total"]
+        lines.append(
+            f"  {s['robots']:>3} {s['payload_circumradius_m']:>6.3f} {s['payload_mass_kg']:>5.2f} "
+            f"{'yes' if s['success'] else 'no':>3} {s['sim_time_s']:>7.1f} "
+            f"{s['wall_time_s']:>7.1f} "
+            f"{s['realtime_factor']:>7.1f} {s['realtime_factor_window']:>8.1f} "
+            f"{s['physics_realtime_factor']:>9.1f} {100 * s['physics_share']:>6.0f}% "
+            f"{filt:>8.0f}%  {s['result']}"
+        )
+    window = r["scaling"][0]["window_s"] if r["scaling"] else 0.0
+    lines += [
+        "  rtf: the whole mission as the CLI runs it (set-up included);",
+        f"  rtf win: over the first {window:.0f} s simulated; phys rtf: bare mj_step over the",
+        "  same controls, phys % its share of the loop; filter %: the safety filter's share.",
+    ]
+    lines += [f"  {s['robots']} robots: {s['reason']}" for s in r["scaling"] if not s["success"]]
+    return "\n".join(lines)
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--quick", action="store_true", help="smoke test: fewer repetitions, 6 and 12 robots, 10 s"
+    )
+    parser.add_argument("--out", type=Path, help="also write the JSON to this file")
+    parser.add_argument(
+        "--mass-scaling",
+        choices=("robots", "area"),
+        default="robots",
+        help="scaled payload mass grows with the team (default) or with the payload's area",
+    )
+    return parser.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    result = run_benchmark(quick=args.quick, mass=args.mass_scaling)
+    text = json.dumps(result, indent=2)
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(text + "\n")
+    print(text if args.json else table(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
