@@ -10,6 +10,7 @@ that touches MuJoCo; the controllers see observations only. Physics steps at
 from __future__ import annotations
 
 import collections
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -131,10 +132,11 @@ class TransportTask(control.Task):
         physics.data.ctrl[self._actuators] = ctrl
 
     def after_step(self, physics: dm_mujoco.Physics) -> None:
-        self.contacts = classify_contacts(physics.data, self._kinds)
+        # The raw mujoco.MjData: dm_control's wrapper adds microseconds to each field access.
+        self.contacts = classify_contacts(physics.data.ptr, self._kinds)
 
     def get_observation(self, physics: dm_mujoco.Physics) -> collections.OrderedDict:
-        d = physics.data
+        d = physics.data.ptr
         ix = self._index
         q = d.qpos[self._qpos]  # (N, 7): x y z qw qx qy qz
         v = d.qvel[self._qvel]  # (N, 6): world linear velocity, then body-frame angular velocity
@@ -166,7 +168,7 @@ class TransportTask(control.Task):
     def get_reward(self, physics: dm_mujoco.Physics) -> float:
         ix = self._index
         xy = physics.data.qpos[ix.payload_qpos : ix.payload_qpos + 2]
-        return -float(np.linalg.norm(xy - self._goal))
+        return -math.dist(xy, self._goal)
 
 
 def _tilt(quat: np.ndarray) -> float:
@@ -198,5 +200,9 @@ def make_environment(scenario: Scenario, poses: np.ndarray | None = None) -> Tra
         task,
         time_limit=scenario.sim.time_limit,
         n_sub_steps=scenario.sim.substeps,
+        # Plain mj_step: dm_control's legacy stepping runs an extra mj_step1 (collision
+        # detection included) after every control step. The observations read qpos and qvel,
+        # which are current either way; contacts and body poses are those of the last substep.
+        legacy_step=False,
     )
     return TransportEnvironment(env=env, scene=scene, task=task)

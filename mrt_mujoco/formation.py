@@ -119,13 +119,23 @@ def formation_potential(p: np.ndarray, adjacency: np.ndarray, desired: np.ndarra
     return float(0.125 * np.sum(np.asarray(adjacency, dtype=float) * bracket**2))
 
 
-def formation_error(p: np.ndarray, adjacency: np.ndarray, desired: np.ndarray) -> float:
-    """Largest edge-length error ``max_edges | ||p_i - p_j|| - d_ij |`` (m); 0 without edges."""
-    adjacency = np.asarray(adjacency, dtype=bool)
-    if not adjacency.any():
+def formation_error(
+    p: np.ndarray,
+    adjacency: np.ndarray,
+    desired: np.ndarray,
+    pairs: np.ndarray | None = None,
+) -> float:
+    """Largest edge-length error ``max_edges | ||p_i - p_j|| - d_ij |`` (m); 0 without edges.
+
+    ``pairs`` may give the graph's :func:`edges` already computed (a per-step caller's saving).
+    """
+    if pairs is None:
+        pairs = edges(adjacency)
+    if len(pairs) == 0:
         return 0.0
-    error = np.abs(distance_matrix(p) - np.asarray(desired, dtype=float))
-    return float(np.max(error[adjacency]))
+    i, j = pairs[:, 0], pairs[:, 1]
+    p = np.asarray(p, dtype=float)
+    return float(np.max(np.abs(norms(p[i] - p[j]) - np.asarray(desired, dtype=float)[i, j])))
 
 
 def transport_velocity(

@@ -88,6 +88,7 @@ class SeedPolicy:
         self._slot_of: np.ndarray | None = None  # ring index of each robot, -1 if inactive
         self._adjacency = np.zeros((self.n, self.n), dtype=bool)
         self._desired = np.zeros((self.n, self.n))
+        self._pairs = formation.edges(self._adjacency)
         self._holding = np.zeros(self.n, dtype=bool)
         self._closing = np.zeros(self.n, dtype=bool)
         self._reached_staging = np.zeros(self.n, dtype=bool)
@@ -130,6 +131,7 @@ class SeedPolicy:
         self._adjacency[np.ix_(act, act)] = g[np.ix_(k, k)]
         self._desired = np.zeros((self.n, self.n))
         self._desired[np.ix_(act, act)] = formation.distance_matrix(ring[k])
+        self._pairs = formation.edges(self._adjacency)
 
     def _robots_failed(
         self, active: np.ndarray, xy: np.ndarray, payload: np.ndarray, time: float
@@ -164,6 +166,7 @@ class SeedPolicy:
         adjacency = np.zeros_like(self._adjacency)
         adjacency[keep] = self._adjacency[keep]
         self._adjacency = adjacency
+        self._pairs = formation.edges(adjacency)
         self.state = supervisor.SupervisorState(
             self.state.mode, self.state.entered, f"{what}; {n_active} robots carry on"
         )
@@ -182,7 +185,9 @@ class SeedPolicy:
         measures = Measures(
             time=time,
             max_slot_error=float(np.max(norms(xy - slots))),
-            formation_error=formation.formation_error(xy, self._adjacency, self._desired),
+            formation_error=formation.formation_error(
+                xy, self._adjacency, self._desired, self._pairs
+            ),
             payload_error=float(math.dist(payload[:2], self._goal)),
             payload_speed=float(math.hypot(*obs["payload_velocity"][:2])),
         )
