@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import copy
 import math
+import subprocess
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -54,6 +56,22 @@ def scenario_file(tmp_path: Path) -> Callable[[dict[str, Any] | str, str], Path]
         return path
 
     return write
+
+
+@pytest.fixture(scope="session")
+def run_cli() -> Callable[..., subprocess.CompletedProcess]:
+    """Run ``python -m mrt_mujoco.run ARGS --quiet`` from the repository, as a user would."""
+
+    def run(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            [sys.executable, "-m", "mrt_mujoco.run", *args, "--quiet"],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
+
+    return run
 
 
 def yaw_of(quat: np.ndarray) -> float:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -39,20 +38,10 @@ ZERO_COUNTS = (
 )
 
 
-def _run_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "mrt_mujoco.run", *args, "--quiet"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-
-
 @pytest.fixture(scope="module")
-def hexagon_run(tmp_path_factory) -> tuple[subprocess.CompletedProcess, Path]:
+def hexagon_run(tmp_path_factory, run_cli) -> tuple[subprocess.CompletedProcess, Path]:
     out = tmp_path_factory.mktemp("hexagon")
-    return _run_cli("scenarios/hexagon.yaml", "--out", str(out)), out
+    return run_cli("scenarios/hexagon.yaml", "--out", str(out)), out
 
 
 def _check_delivered(report: dict, tolerance: float) -> None:
@@ -82,14 +71,14 @@ def test_box_delivers(tmp_path) -> None:
     assert json.loads((tmp_path / "report.json").read_text())["success"] is True
 
 
-def test_thousandfold_payload_mass_fails(tmp_path) -> None:
+def test_thousandfold_payload_mass_fails(tmp_path, run_cli) -> None:
     """The payload moves only by being pushed: a payload 1000x heavier is not delivered."""
     scenario = load_scenario(ROOT / "scenarios/hexagon.yaml")
     mass = scenario.payload.mass * 1000
     heavy = tmp_path / "heavy.yaml"
     text = (ROOT / "scenarios/hexagon.yaml").read_text()
     heavy.write_text(text.replace(f"mass: {scenario.payload.mass}", f"mass: {mass}"))
-    proc = _run_cli(
+    proc = run_cli(
         str(heavy), "--out", str(tmp_path / "heavy"), "--no-record", "--time-limit", "90"
     )
     assert proc.returncode == 1, proc.stdout + proc.stderr
@@ -133,11 +122,11 @@ def test_recording_reads_back(hexagon_run) -> None:
         ("name: x\nrobots: {count: 6}\n", "robots.start"),
     ],
 )
-def test_bad_scenario_exits_2(tmp_path, content, expected) -> None:
+def test_bad_scenario_exits_2(tmp_path, run_cli, content, expected) -> None:
     path = tmp_path / "bad.yaml"
     if content is not None:
         path.write_text(content)
-    proc = _run_cli(str(path), "--out", str(tmp_path / "out"))
+    proc = run_cli(str(path), "--out", str(tmp_path / "out"))
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr

@@ -22,17 +22,6 @@ ROOT = Path(__file__).resolve().parent.parent
 HEXAGON = ROOT / "scenarios" / "hexagon.yaml"
 
 
-def _cli(*args: str, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "mrt_mujoco.run", *args, "--quiet"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        **kw,
-    )
-
-
 def _variant(tmp_path: Path, **changes) -> Path:
     """The hexagon scenario with dotted keys changed, written to a file."""
     data = yaml.safe_load(HEXAGON.read_text())
@@ -74,9 +63,9 @@ BAD_INPUT = [
 @pytest.mark.parametrize(
     ("name", "changes", "key", "reason"), BAD_INPUT, ids=[c[0] for c in BAD_INPUT]
 )
-def test_bad_input_exits_2_with_one_line(tmp_path, name, changes, key, reason) -> None:
+def test_bad_input_exits_2_with_one_line(tmp_path, run_cli, name, changes, key, reason) -> None:
     path = _variant(tmp_path, **changes)
-    proc = _cli(str(path), "--out", str(tmp_path / "out"))
+    proc = run_cli(str(path), "--out", str(tmp_path / "out"))
     assert proc.returncode == 2, proc.stdout + proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
@@ -85,8 +74,8 @@ def test_bad_input_exits_2_with_one_line(tmp_path, name, changes, key, reason) -
     assert not (tmp_path / "out").exists()
 
 
-def test_bad_override_names_the_file(tmp_path) -> None:
-    proc = _cli(str(HEXAGON), "--out", str(tmp_path), "--time-limit", "-3")
+def test_bad_override_names_the_file(tmp_path, run_cli) -> None:
+    proc = run_cli(str(HEXAGON), "--out", str(tmp_path), "--time-limit", "-3")
     assert proc.returncode == 2
     assert "sim.time_limit" in proc.stderr and str(HEXAGON) in proc.stderr
 
