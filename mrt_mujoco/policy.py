@@ -182,11 +182,18 @@ class SeedPolicy:
         if active is not None and not np.array_equal(active, self.active):
             self._robots_failed(np.asarray(active, dtype=bool), xy, payload, time)
         slots = self.slots(xy)
+        # Each measure is taken only in the mode whose switch looks at it (NaN otherwise).
+        before = self.state.mode
+        shaping = before in (Mode.FORMATION, Mode.TRANSPORT)
         measures = Measures(
             time=time,
-            max_slot_error=float(np.max(norms(xy - slots))),
-            formation_error=formation.formation_error(
-                xy, self._adjacency, self._desired, self._pairs
+            max_slot_error=(
+                float(np.max(norms(xy - slots))) if before is Mode.APPROACH else math.nan
+            ),
+            formation_error=(
+                formation.formation_error(xy, self._adjacency, self._desired, self._pairs)
+                if shaping
+                else math.nan
             ),
             payload_error=float(math.dist(payload[:2], self._goal)),
             payload_speed=float(math.hypot(*obs["payload_velocity"][:2])),
@@ -195,8 +202,11 @@ class SeedPolicy:
             self.state, measures, self._c.supervisor, self.scenario.goal.tolerance
         )
         mode = self.state.mode
+        d = self._c.drive.projection_distance
+        v = w = None
         if mode is Mode.APPROACH:
             v, w, heading = self._approach(xy, theta, slots, payload, measures.time)
+            u = drive.unicycle_to_si(v, w, theta, d)
         elif mode in (Mode.FORMATION, Mode.TRANSPORT):
             u = formation.formation_velocity(
                 xy, self._adjacency, self._desired, self._c.formation.gain, self._c.formation.v_max
@@ -210,22 +220,25 @@ class SeedPolicy:
                     self._c.formation.transport_gain,
                     self._c.formation.transport_speed,
                 )
-            heading = np.where(
-                norms(u) > 1e-4, np.arctan2(u[:, 1], u[:, 0]), np.nan
-            )
-            v, w = drive.si_to_unicycle(u, theta, self._c.drive.projection_distance)
+            heading = np.where(norms(u) > 1e-4, np.arctan2(u[:, 1], u[:, 0]), np.nan)
         else:
-            v = w = np.zeros(self.n)
+            u = np.zeros((self.n, 2))
             heading = np.full(self.n, np.nan)
         if not self.active.all():
-            v = np.where(self.active, v, 0.0)
-            w = np.where(self.active, w, 0.0)
+            u = np.where(self.active[:, None], u, 0.0)
             heading = np.where(self.active, heading, np.nan)
-        v, w, active = self._safe(xy, theta, v, w)
+            v = w = None
+        changed = False
+        if self._filter is not None:
+            safe = self._filter.filter(drive.lookahead_points(xy, theta, d), u, self._dt)
+            changed = self._filter.last_active or not np.array_equal(safe, u)
+            u = safe
+        if v is None or changed:
+            v, w = drive.si_to_unicycle(u, theta, d)
         wheels, exceeded = drive.saturate_wheels(
             drive.wheel_speeds(v, w, WHEEL_RADIUS, AXLE_LENGTH), MAX_WHEEL_SPEED
         )
-        self.last = Step(mode, measures, heading, wheels, bool(np.any(exceeded)), active)
+        self.last = Step(mode, measures, heading, wheels, bool(np.any(exceeded)), changed)
         return wheels.reshape(-1)
 
     def _approach(
@@ -316,17 +329,3 @@ class SeedPolicy:
             self._progress, dist, time, cfg
         )
         return local_minima.escape_force(xy, target, repulsion, self.escaping, cfg.gain)
-
-    def _safe(
-        self, xy: np.ndarray, theta: np.ndarray, v: np.ndarray, w: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, bool]:
-        """Barrier-certificate filter on the look-ahead points, then back to (v, w)."""
-        if self._filter is None:
-            return v, w, False
-        d = self._c.drive.projection_distance
-        u = drive.unicycle_to_si(v, w, theta, d)
-        safe = self._filter.filter(drive.lookahead_points(xy, theta, d), u, self._dt)
-        if not self._filter.last_active and np.array_equal(safe, u):
-            return v, w, False
-        v2, w2 = drive.si_to_unicycle(safe, theta, d)
-        return v2, w2, True

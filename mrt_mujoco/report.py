@@ -143,7 +143,7 @@ class Monitor:
             "min_robot_robot_distance_m": _min_or_none(centre),
             "min_robot_obstacle_distance_m": _min_or_none(clearance),
             "max_formation_error_m": (
-                round(float(formation_error[transport].max()), 4) if transport.any() else 0.0
+                round(float(np.nanmax(formation_error[transport])), 4) if transport.any() else 0.0
             ),
             "caged_fraction": round(float(np.mean(caged)), 4) if caged else 0.0,
         }
