@@ -1,12 +1,13 @@
 """Local minima of the potential field: detect a stuck robot and steer it out.
 
-The seed assumes local minima away (section III, "Local minima in Potential Field"): its
-argument needs the attractive gain to dominate, which cannot hold near an obstacle that lies
-exactly between a robot and its slot, where attraction and repulsion cancel. Here a robot
-that has made no progress toward its target for ``window`` seconds while still far from it is
+The seed assumes local minima away (section III, "Local minima in Potential Field"). Its
+Assumption 2 swaps the gain names: as its own argument uses it, it means the attractive gain
+k_ig far greater than the repulsive k_io. Even so the argument fails near an obstacle that lies
+exactly between a robot and its slot, where attraction and repulsion cancel. Here a robot that
+has made no progress toward its target for ``window`` seconds while still far from it is
 declared stuck, and a tangential escape field (its total repulsive force turned by 90
-degrees, toward the side of the target) is added until it makes progress again. The escape field is
-not a gradient: it is the one non-potential term of the approach.
+degrees, toward the side of the target) is added until it makes progress again. The escape
+field is not a gradient: it is the one non-potential term of the approach.
 """
 
 from __future__ import annotations
