@@ -1,9 +1,9 @@
 """The seed report's scripted controller as a policy: observation in, wheel speeds out.
 
 Approach (eq. 1-8 potential fields, heading PID), Formation (eq. 9) and Transport (eq. 9 plus
-the centroid term), switched by the supervisor, each followed by the barrier-certificate
-safety filter and the unicycle-to-wheel mapping. Any other policy with the same call
-signature (for example a learned one) can replace it.
+the transport term of section II), switched by the supervisor, each followed by the
+barrier-certificate safety filter and the unicycle-to-wheel mapping. Any other policy with the
+same call signature (for example a learned one) can replace it.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ class Step:
     heading_desired: np.ndarray  # (N,) rad; NaN where a robot has no desired heading
     wheel_speeds: np.ndarray  # (N, 2) commanded [left, right], rad/s
     saturated: bool  # some robot asked for more than its wheels can do, and was scaled down
-    filter_active: bool
+    filter_active: bool  # the safety filter changed the nominal velocities
 
 
 class SeedPolicy:
@@ -96,6 +96,8 @@ class SeedPolicy:
         self.escaping = np.zeros(self.n, dtype=bool)
         self.failed: list[int] = []
         self.last: Step | None = None
+        if self._filter is not None:
+            self._filter.pin(~self.active)
 
     @property
     def mode(self) -> Mode:
