@@ -54,6 +54,19 @@ def geom_kinds(model_ngeom: int, index: SceneIndex) -> np.ndarray:
     return kind
 
 
+def _pair_table() -> np.ndarray:
+    """(16, 4) bool: which of the four reported contact kinds each (kind, kind) code is."""
+    table = np.zeros((4, 4, 4), dtype=bool)
+    for column, (a, b) in enumerate(
+        ((ROBOT, ROBOT), (ROBOT, OBSTACLE), (PAYLOAD, OBSTACLE), (ROBOT, PAYLOAD))
+    ):
+        table[a, b, column] = table[b, a, column] = True
+    return table.reshape(16, 4)
+
+
+_PAIRS = _pair_table()
+
+
 def classify_contacts(data: mujoco.MjData, kinds: np.ndarray) -> Contacts:
     """Classify the active contacts by the kinds of geoms they join (vectorised).
 
@@ -64,16 +77,8 @@ def classify_contacts(data: mujoco.MjData, kinds: np.ndarray) -> Contacts:
     if n == 0:
         return NO_CONTACTS
     k = kinds[data.contact.geom[:n]]
-    pair = np.zeros(16, dtype=bool)
-    pair[k[:, 0] * 4 + k[:, 1]] = True
-    pair = pair.reshape(4, 4)
-    pair = pair | pair.T
-    return Contacts(
-        robot_robot=bool(pair[ROBOT, ROBOT]),
-        robot_obstacle=bool(pair[ROBOT, OBSTACLE]),
-        payload_obstacle=bool(pair[PAYLOAD, OBSTACLE]),
-        robot_payload=bool(pair[ROBOT, PAYLOAD]),
-    )
+    found = _PAIRS[k[:, 0] * 4 + k[:, 1]].any(axis=0)
+    return Contacts(*map(bool, found))
 
 
 class TransportTask(control.Task):
@@ -144,7 +149,9 @@ class TransportTask(control.Task):
         pv = d.qvel[ix.payload_qvel : ix.payload_qvel + 6]
         obs = collections.OrderedDict()
         obs["time"] = np.array(d.time)
-        truth = np.column_stack([q[:, 0], q[:, 1], quat_yaw(q[:, 3:7])])
+        truth = np.empty((q.shape[0], 3))
+        truth[:, :2] = q[:, :2]
+        truth[:, 2] = quat_yaw(q[:, 3:7])
         self.true_robot_poses = truth
         noise = self._noise
         if noise.position > 0 or noise.heading > 0:
@@ -155,7 +162,7 @@ class TransportTask(control.Task):
             measured = truth
         obs["robot_poses"] = measured
         obs["robot_active"] = self.active.copy()
-        obs["robot_velocities"] = np.column_stack([v[:, 0], v[:, 1], v[:, 5]])
+        obs["robot_velocities"] = v[:, [0, 1, 5]]
         obs["wheel_speeds"] = d.qvel[ix.wheel_qvel]
         obs["payload_pose"] = np.array([pq[0], pq[1], quat_yaw(pq[3:7])])
         obs["payload_height"] = np.array(pq[2])
@@ -173,8 +180,8 @@ class TransportTask(control.Task):
 
 def _tilt(quat: np.ndarray) -> float:
     """Angle (rad) between the body's z axis and the world's z axis."""
-    w, x, y, _ = quat
-    return float(np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)))
+    x, y = float(quat[1]), float(quat[2])
+    return math.acos(min(1.0, max(-1.0, 1.0 - 2.0 * (x * x + y * y))))
 
 
 @dataclass

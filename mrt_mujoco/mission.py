@@ -7,6 +7,7 @@ are reported, never raised; Ctrl-C stops the run cleanly with the recording so f
 from __future__ import annotations
 
 import json
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -42,7 +43,8 @@ class MissionResult:
 
 def health_problem(obs: dict, rest_height: float) -> str | None:
     """A reason the simulation cannot be trusted, or None."""
-    if not np.all(np.isfinite(obs["robot_poses"])) or not np.all(np.isfinite(obs["payload_pose"])):
+    # A NaN or an infinity anywhere makes the sum non-finite: one reduction, not two scans.
+    if not math.isfinite(float(obs["robot_poses"].sum()) + float(obs["payload_pose"].sum())):
         return "the simulation state is not finite"
     if float(obs["payload_tilt"]) > MAX_PAYLOAD_TILT:
         return f"the payload tipped over ({np.degrees(float(obs['payload_tilt'])):.0f} deg)"

@@ -111,9 +111,7 @@ class Monitor:
         outside = (np.abs(xy) > np.array(sc.arena.half)).any(axis=(1, 2))
         obstacles = np.array([[*o.position, o.radius] for o in sc.obstacles]).reshape(-1, 3)
         clearance = (
-            norms(xy[:, :, None, :] - obstacles[None, None, :, :2])
-            - obstacles[:, 2]
-            - ROBOT_RADIUS
+            norms(xy[:, :, None, :] - obstacles[None, None, :, :2]) - obstacles[:, 2] - ROBOT_RADIUS
         )
         transport = modes == Mode.TRANSPORT
         caged = [payload_caged(xy[k], payload[k]) for k in np.nonzero(transport)[0]]
