@@ -649,6 +649,8 @@ def render_states(
         renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
         for (qpos, qvel), lookat in zip(states, lookats, strict=True):
+            # A separate MjData that only displays states recorded during the run; nothing
+            # is simulated from here.
             data.qpos[:] = qpos
             data.qvel[:] = qvel
             mujoco.mj_forward(model, data)
