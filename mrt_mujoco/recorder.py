@@ -222,7 +222,14 @@ def blueprint(n_robots: int) -> rrb.Blueprint:
         rrb.Horizontal(
             rrb.Spatial3DView(origin="world", name="scene"),
             rrb.Vertical(
-                rrb.TimeSeriesView(origin="plots/heading", name="heading: desired vs actual"),
+                # The seed's Figure 7: one plot per robot of its desired and actual heading.
+                rrb.Tabs(
+                    *(
+                        rrb.TimeSeriesView(origin=f"plots/heading/r{i}", name=f"r{i} heading (rad)")
+                        for i in range(n_robots)
+                    ),
+                    name="heading: desired vs actual",
+                ),
                 rrb.TimeSeriesView(
                     origin="plots",
                     contents=["plots/formation_error", "plots/payload_distance"],
