@@ -114,12 +114,10 @@ class Recorder:
             b = model.geom_bodyid[g]
             name = model.geom(g).name or f"geom{g}"
             path = f"{body_entity(self._names[b])}/{rr.escape_entity_path_part(name)}"
-            rec.log(
-                path,
-                rr.Transform3D(translation=model.geom_pos[g], quaternion=_xyzw(model.geom_quat[g])),
-                static=True,
+            pose = rr.Transform3D(
+                translation=model.geom_pos[g], quaternion=_xyzw(model.geom_quat[g])
             )
-            rec.log(path, shape, static=True)
+            rec.log(path, pose, shape, static=True)
         for b in range(model.nbody):
             if b not in self._moving:
                 rec.log(
