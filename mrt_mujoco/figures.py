@@ -120,8 +120,9 @@ def turn_in_place(
     """Turn the one robot of ``scenario`` (see :func:`turn_scenario`) with the heading PID.
 
     Every control period: ``omega = heading_pid(theta_des, theta)``, forward speed 0, wheels
-    ``unicycle_to_wheels(0, omega)`` saturated at the GRITSbot's 12.5 rad/s, then
-    ``[-wheel_bias, +wheel_bias]`` added (the velocity servos clamp to their ctrlrange).
+    ``unicycle_to_wheels(0, omega)`` saturated at the GRITSbot's 12.5 rad/s; the environment
+    adds ``[-wheel_bias, +wheel_bias]`` (the scenario's ``disturbances.wheel_bias``) and the
+    velocity servos clamp to their ctrlrange.
 
     Args:
         scenario: a one-robot scenario.
@@ -135,7 +136,9 @@ def turn_in_place(
             ``Kd s^2 + Kp s + Ki``); False for a fresh controller, as in the mission.
     """
     goal = target if callable(target) else (lambda _t, v=float(target): v)
-    env = make_environment(scenario).env
+    # The bias is the environment's own disturbance, applied to the wheel commands it gets.
+    disturbed = scenario.disturbances.model_copy(update={"wheel_bias": (-wheel_bias, wheel_bias)})
+    env = make_environment(scenario.model_copy(update={"disturbances": disturbed})).env
     ts = env.reset()
     dt = scenario.sim.substeps * scenario.sim.timestep
     state = pid.PidState.zeros(1)
@@ -146,7 +149,6 @@ def turn_in_place(
     theta = np.empty(steps + 1)
     theta_des = np.empty(steps + 1)
     omega = np.empty(steps)
-    bias = np.array([-wheel_bias, wheel_bias])
     saturated = False
     unwrap = 0.0
     for k in range(steps + 1):
@@ -162,16 +164,11 @@ def turn_in_place(
             break
         w, state = pid.heading_pid(np.array([theta_des[k]]), np.array([yaw]), state, gains, dt)
         omega[k] = w[0]
-        wheels = drive.unicycle_to_wheels(
-            np.zeros(1), w, WHEEL_RADIUS, AXLE_LENGTH, MAX_WHEEL_SPEED
+        wheels, exceeded = drive.saturate_wheels(
+            drive.wheel_speeds(np.zeros(1), w, WHEEL_RADIUS, AXLE_LENGTH), MAX_WHEEL_SPEED
         )
-        saturated |= bool(
-            abs(w[0]) >= gains.omega_max * (1 - 1e-9)
-            or drive.wheel_commands_exceed(
-                np.zeros(1), w, WHEEL_RADIUS, AXLE_LENGTH, MAX_WHEEL_SPEED
-            )[0]
-        )
-        ts = env.step((wheels[0] + bias).reshape(-1))
+        saturated |= bool(abs(w[0]) >= gains.omega_max * (1 - 1e-9) or exceeded[0])
+        ts = env.step(wheels.reshape(-1))
     return TurnRun(t=t - t[0], theta=theta, theta_des=theta_des, omega=omega, saturated=saturated)
 
 
