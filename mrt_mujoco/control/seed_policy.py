@@ -69,6 +69,8 @@ class SeedController:
         self.n = scenario.robots.count
         self._radius = cage_radius(scenario)
         self._goal = np.asarray(scenario.goal.position, dtype=float)
+        # The payload's width, computed once (PayloadConfig.min_width builds the polygon anew).
+        self._min_width = scenario.payload.min_width
         self._dt = scenario.sim.substeps * scenario.sim.timestep
         obstacles = np.array([[*o.position, o.radius] for o in scenario.obstacles])
         self.approach = Approach(
@@ -162,16 +164,14 @@ class SeedController:
                 hulls,
                 keep_out,
                 ROBOT_RADIUS,
-                self.scenario.payload.min_width,
+                self._min_width,
             )
             if angles is None:
                 return False
             ring = payload[:2] + self._radius * np.column_stack([np.cos(angles), np.sin(angles)])
             self._assign(xy, payload, ring)
             self.irregular = (
-                not caging.cages(
-                    n_active, self._radius, ROBOT_RADIUS, self.scenario.payload.min_width
-                )
+                not caging.cages(n_active, self._radius, ROBOT_RADIUS, self._min_width)
                 or caging.widest_opening(angles, self._radius, ROBOT_RADIUS)
                 > caging.gap_between_neighbours(n_active, self._radius, ROBOT_RADIUS) + 1e-9
             )
@@ -189,13 +189,11 @@ class SeedController:
         if time < self._next_cage_check:
             return False
         self._next_cage_check = time + CAGE_CHECK_PERIOD
-        p = self.scenario.payload
-        if not caging.cages(int(self.active.sum()), self._radius, ROBOT_RADIUS, p.min_width):
+        width = self._min_width
+        if not caging.cages(int(self.active.sum()), self._radius, ROBOT_RADIUS, width):
             return False
-        reach = self.scenario.ring_radius + p.min_width
-        held = geometry.cage_holds_near(xy[None], payload[None], p.min_width, ROBOT_RADIUS, reach)[
-            0
-        ]
+        reach = self._radius + width
+        held = geometry.cage_holds_near(xy[None], payload[None], width, ROBOT_RADIUS, reach)[0]
         if held or self._uncaged_since is None:
             self._uncaged_since = None if held else time
             return False
@@ -242,7 +240,7 @@ class SeedController:
             raise GiveUp(
                 f"{what}: with robots {lost} lost, the {n_active} left cannot cage the "
                 f"{self.scenario.payload.shape} where the failed robots stand (it is "
-                f"{self.scenario.payload.min_width:.2f} m wide)"
+                f"{self._min_width:.2f} m wide)"
             )
         self.state = supervisor.reform(
             self.state, time, f"{what}; {n_active} robots take a new cage round the payload"
