@@ -227,6 +227,8 @@ def cage_holds_near(
     robots = np.asarray(robots, dtype=float)
     payload = np.asarray(payload, dtype=float)
     near = np.hypot(*(robots - payload[:, None, :]).transpose(2, 0, 1)) < reach
+    if len(robots) == 1:  # one instant (the controller's check): no grouping
+        return cage_holds(robots[:, near[0]], payload, min_width, robot_radius, obstacles)
     out = np.zeros(len(robots), dtype=bool)
     for members in {tuple(row) for row in near}:
         rows = (near == members).all(axis=1)

@@ -107,6 +107,35 @@ def _bitangents(
     return out
 
 
+def _arcs_free(
+    c: np.ndarray,
+    r: float,
+    start: np.ndarray,
+    span: np.ndarray,
+    others: np.ndarray,
+    bounds: Bounds | None,
+) -> np.ndarray:
+    """Whether each arc of the circle (``c``, ``r``) from angle ``start[j]`` counter-clockwise
+    by ``span[j]`` stays inside the bounds and out of the ``others`` discs (M, 3), checked at
+    samples every ``ARC_STEP`` rad or closer: those of ``np.linspace(0, span, m)``, ``m =
+    max(2, int(span / ARC_STEP) + 2)``, all arcs' samples at once."""
+    m = np.maximum(2, (span / ARC_STEP).astype(np.int64) + 2)
+    ends = np.cumsum(m)
+    first = ends - m
+    arc_of = np.repeat(np.arange(len(m)), m)
+    step = span / (m - 1)
+    # np.linspace(0, span, m) sample by sample: i * step, the last exactly span.
+    offsets = (np.arange(int(ends[-1])) - first[arc_of]) * step[arc_of]
+    offsets[ends - 1] = span
+    samples = start[arc_of] + offsets
+    arc = c + r * np.column_stack([np.cos(samples), np.sin(samples)])
+    free = _inside_bounds(arc, bounds)
+    if len(others):
+        dist = np.hypot(*(arc[:, None] - others[None, :, :2]).transpose(2, 0, 1))
+        free &= (dist >= others[None, :, 2] - 1e-7).all(axis=1)
+    return np.logical_and.reduceat(free, first)
+
+
 class DiscPlanner:
     """Shortest paths among fixed discs in a rectangle; the disc-disc part is built once.
 
@@ -208,16 +237,21 @@ class DiscPlanner:
         shortest straight way out: tried along 72 directions, every 5 mm out to 2 m, then
         found to a micrometre along the best one."""
         angles = np.linspace(0.0, 2 * math.pi, 72, endpoint=False)
-        steps = np.arange(1, 401) * 0.005
         dirs = np.column_stack([np.cos(angles), np.sin(angles)])
-        points = p[None, None, :] + steps[None, :, None] * dirs[:, None, :]  # (72, 400, 2)
-        flat = points.reshape(-1, 2)
-        free = _inside_bounds(flat, self.bounds)
-        if len(self.discs):
-            d = np.hypot(*(flat[:, None] - self.discs[None, :, :2]).transpose(2, 0, 1))
-            free &= (d >= self.discs[None, :, 2] + 1e-6).all(axis=1)
-        free = free.reshape(len(angles), len(steps))
-        if not free.any():
+        # The first 20 cm, then the whole 2 m if no direction is free that close: the nearest
+        # free sample is the same either way (a body pushed into a clearance is near its edge).
+        for count in (40, 400):
+            steps = np.arange(1, count + 1) * 0.005
+            points = p[None, None, :] + steps[None, :, None] * dirs[:, None, :]  # (72, count, 2)
+            flat = points.reshape(-1, 2)
+            free = _inside_bounds(flat, self.bounds)
+            if len(self.discs):
+                d = np.hypot(*(flat[:, None] - self.discs[None, :, :2]).transpose(2, 0, 1))
+                free &= (d >= self.discs[None, :, 2] + 1e-6).all(axis=1)
+            free = free.reshape(len(angles), len(steps))
+            if free.any():
+                break
+        else:
             return None
         first = np.where(free.any(axis=1), free.argmax(axis=1), len(steps))
         k = int(np.argmin(first))
@@ -244,24 +278,19 @@ class DiscPlanner:
             c, r = self.discs[k, :2], self.discs[k, 2]
             angles = np.array([math.atan2(*(points[n] - c)[::-1]) for n in nodes])
             order = np.argsort(angles)
-            others = np.delete(self.discs, k, axis=0)
-            for a_idx, b_idx in zip(order, np.roll(order, -1), strict=True):
-                a0 = angles[a_idx]
-                span = (angles[b_idx] - a0) % (2 * math.pi)
-                samples = a0 + np.linspace(0.0, span, max(2, int(span / ARC_STEP) + 2))
-                arc = c + r * np.column_stack([np.cos(samples), np.sin(samples)])
-                free = bool(_inside_bounds(arc, self.bounds).all())
-                if free and len(others):
-                    dist = np.hypot(*(arc[:, None] - others[None, :, :2]).transpose(2, 0, 1))
-                    free = bool((dist >= others[None, :, 2] - 1e-7).all())
-                if not free:
+            following = np.roll(order, -1)
+            start = angles[order]
+            span = (angles[following] - start) % (2 * math.pi)
+            free = _arcs_free(c, r, start, span, np.delete(self.discs, k, axis=0), self.bounds)
+            for a_idx, b_idx, a0, d, ok in zip(order, following, start, span, free, strict=True):
+                if not ok:
                     continue
-                mid_angle = a0 + span / 2
+                mid_angle = a0 + d / 2
                 mid = self._node(
                     points, disc, c + r * np.array([math.cos(mid_angle), math.sin(mid_angle)]), k
                 )
-                out.append((nodes[a_idx], mid, float(r * span / 2)))
-                out.append((mid, nodes[b_idx], float(r * span / 2)))
+                out.append((nodes[a_idx], mid, float(r * d / 2)))
+                out.append((mid, nodes[b_idx], float(r * d / 2)))
         return out
 
     def _polyline(self, nodes: list[int], points: list[np.ndarray], disc: list[int]) -> np.ndarray:

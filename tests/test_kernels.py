@@ -169,6 +169,60 @@ def test_local_minimum_escape(rng: np.random.Generator) -> None:
         )
 
 
+@pytest.mark.parametrize("escape", [True, False])
+def test_approach_step_in_two_kernels(rng: np.random.Generator, escape: bool) -> None:
+    """The approach's step after planning by its kernels equals ``Approach.command_numpy``:
+    commands, headings and every state it carries (PID, progress watch, escaping, holding),
+    with guided and unguided robots, fresh and replanned progress watches, stuck robots and
+    robots arriving at and leaving their slots."""
+    import copy
+
+    from mrt_mujoco.control.approach import Approach
+    from mrt_mujoco.scenario import load_scenario
+
+    scenario = load_scenario(ROOT / "scenarios" / "clutter.yaml")
+    c = scenario.controller.model_copy(
+        update={"escape": scenario.controller.escape.model_copy(update={"enabled": escape})}
+    )
+    obstacles = np.array([[*o.position, o.radius] for o in scenario.obstacles])
+    escaped = held = 0
+    for n in (1, 6, 13):
+        fast = Approach(n, c, 0.2, 0.35, obstacles, scenario.arena.half, 1 / 30)
+        paths = [rng.uniform(-1, 1, size=(4, 2)) if k % 3 else None for k in range(n)]
+        for k, path in enumerate(paths):
+            fast.paths.set(k, path)
+        for step in range(60):
+            xy = rng.uniform(-1.2, 1.2, size=(n, 2))
+            theta = rng.uniform(-4, 4, size=n)
+            slots = xy + rng.normal(scale=0.01 if step % 4 == 0 else 0.4, size=(n, 2))
+            carrot, _ = fast.paths.carrots(xy, 0.15)
+            guided = fast.paths.has_path & (rng.uniform(size=n) > 0.3)
+            fast._replanned[:] = rng.uniform(size=n) > 0.8
+            if step % 20 == 0:
+                fast.progress = None
+            ref = copy.deepcopy(fast)
+            time = 0.5 * step  # long enough without progress to escape
+            got = fast._command(xy, theta, slots, carrot, guided, xy[0] * 0.5, time)
+            expected = ref.command_numpy(xy, theta, slots, carrot, guided, xy[0] * 0.5, time)
+            for a, b in zip(got, expected, strict=True):
+                close(a, b)
+            assert np.array_equal(fast.holding, ref.holding)
+            assert np.array_equal(fast.escaping, ref.escaping)
+            assert np.array_equal(fast._replanned, ref._replanned)
+            for a, b in ((fast.pid.integral, ref.pid.integral),
+                         (fast.pid.previous_error, ref.pid.previous_error)):  # fmt: skip
+                close(a, b)
+            assert (fast.progress is None) == (ref.progress is None) == (not escape)
+            if escape:
+                close(fast.progress.best, ref.progress.best)
+                close(fast.progress.since, ref.progress.since)
+                close(fast.progress.escape_until, ref.progress.escape_until)
+            escaped += int(fast.escaping.sum())
+            held += int(fast.holding.sum())
+    assert (escaped > 0) == escape
+    assert held > 0
+
+
 def test_unicycle_mappings_and_wheels(rng: np.random.Generator) -> None:
     r, axle, limit = 0.016, 0.105, 12.5
     for trial in range(TRIALS):

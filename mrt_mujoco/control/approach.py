@@ -28,8 +28,11 @@ import numpy as np
 from mrt_mujoco import footprint, planning
 from mrt_mujoco.control import drive, fields, local_minima, pid
 from mrt_mujoco.control.guidance import PathSet
+from mrt_mujoco.kernels import choice
 from mrt_mujoco.robot import ROBOT_RADIUS
-from mrt_mujoco.vectors import norms
+from mrt_mujoco.vectors import norms, norms_numpy
+
+_kernel = choice.load("approach")
 
 if TYPE_CHECKING:
     from mrt_mujoco.scenario import ControllerConfig
@@ -225,18 +228,76 @@ class Approach:
         stopped = np.zeros(self.n, dtype=bool) if stopped is None else stopped
         self._hulls = drive.lookahead_points(xy, theta, c.drive.projection_distance)
         guided = np.zeros(self.n, dtype=bool)
-        target = slots
+        carrot = slots
         if c.guidance.enabled:
             fresh = self._planned_for(slots, stopped)
             carrot, off = self.paths.carrots(xy, c.guidance.lookahead) if fresh else (None, None)
             if self._replan_if_needed(xy, slots, ring_centre, self.holding | stopped, off):
                 carrot, _ = self.paths.carrots(xy, c.guidance.lookahead)
             guided = self.paths.has_path & ~self.holding
-            target = np.where(guided[:, None], carrot, slots)
+        if _kernel is None:
+            return self.command_numpy(xy, theta, slots, carrot, guided, payload_xy, time)
+        return self._command(xy, theta, slots, carrot, guided, payload_xy, time)
+
+    def _command(
+        self,
+        xy: np.ndarray,
+        theta: np.ndarray,
+        slots: np.ndarray,
+        carrot: np.ndarray,
+        guided: np.ndarray,
+        payload_xy: np.ndarray,
+        time: float,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`command_numpy` by one kernel (mrt_mujoco/kernels/approach.py)."""
+        c = self.c
+        f, e, g, p = c.fields, c.escape, c.pid, self.progress
+        fresh = p is None
+        zeros = np.zeros(self.n)
+        force, best, since, until, escaping = _kernel.pull(
+            xy, slots, carrot, guided, self.paths.remaining(), time,
+            self.obstacle_xy, self.obstacle_r, ROBOT_RADIUS,
+            np.asarray(payload_xy, dtype=float).reshape(2), self.payload_radius,
+            f.k_attract, f.k_obstacle, f.obstacle_range, f.k_robot, f.robot_range,
+            f.k_payload, f.payload_range, 2.0 * ROBOT_RADIUS,
+            e.enabled, fresh, self._replanned,
+            zeros if fresh else p.best, zeros if fresh else p.since,
+            zeros if fresh else p.escape_until,
+            e.min_progress, e.window, e.far, e.duration, e.gain,
+        )  # fmt: skip
+        if e.enabled:
+            self.progress = local_minima.ProgressState(best, since, until)
+            self.escaping = escaping
+            self._replanned[:] = False
+        heading = np.arctan2(force[:, 1], force[:, 0])
+        v, omega, integral, error, self.holding = _kernel.steer(
+            heading, theta, force, xy, slots, self.holding,
+            self.pid.integral, self.pid.previous_error, self.pid.started,
+            g.kp, g.ki, g.kd, g.integral_limit, g.omega_max, self.dt,
+            c.drive.v_max, float(c.drive.heading_slowdown), c.supervisor.slot_tolerance,
+        )  # fmt: skip
+        self.pid = pid.PidState(integral=integral, previous_error=error, started=True)
+        return v, omega, heading
+
+    def command_numpy(
+        self,
+        xy: np.ndarray,
+        theta: np.ndarray,
+        slots: np.ndarray,
+        carrot: np.ndarray,
+        guided: np.ndarray,
+        payload_xy: np.ndarray,
+        time: float,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The step's commands once the paths are planned (the numpy reference of the
+        kernel): each guided robot pulled toward its carrot, the others toward their slots."""
+        c = self.c
+        to_slot = norms_numpy(xy - slots)
+        target = np.where(guided[:, None], carrot, slots)
         # A guided robot's path keeps it clear of the payload; the others feel its border
         # until they are close to their slot (which lies inside the border's range).
-        border = ~guided & (norms(xy - slots) > c.fields.payload_range)
-        force = fields.approach_force(
+        border = ~guided & (to_slot > c.fields.payload_range)
+        force = fields.approach_force_numpy(
             xy,
             target,
             self.obstacle_xy,
@@ -248,16 +309,15 @@ class Approach:
             payload_border=border.astype(float),
         )
         repulsion = force - fields.attractive_force(xy, target, c.fields.k_attract)
-        to_go = np.where(guided, self.paths.remaining(), norms(xy - slots))
+        to_go = np.where(guided, self.paths.remaining(), to_slot)
         force = force + self._escape(xy, target, to_go, repulsion, time)
         heading = np.arctan2(force[:, 1], force[:, 0])
-        omega, self.pid = pid.heading_pid(heading, theta, self.pid, c.pid, self.dt)
-        error = pid.wrap_angle(heading - theta)
-        v = pid.forward_speed(norms(force), error, c.drive)
+        omega, self.pid = pid.heading_pid_numpy(heading, theta, self.pid, c.pid, self.dt)
+        error = pid.wrap_angle_numpy(heading - theta)
+        v = pid.forward_speed_numpy(norms_numpy(force), error, c.drive)
         # Hysteresis: arrive at half the slot tolerance, resume beyond the full tolerance.
-        dist = norms(xy - slots)
         tol = c.supervisor.slot_tolerance
-        self.holding = np.where(self.holding, dist < tol, dist < tol / 2)
+        self.holding = np.where(self.holding, to_slot < tol, to_slot < tol / 2)
         if np.any(self.holding):
             v = np.where(self.holding, 0.0, v)
             omega = np.where(self.holding, 0.0, omega)
@@ -292,5 +352,7 @@ class Approach:
                 escape_until=np.where(r, fresh.escape_until, p.escape_until),
             )
         self._replanned[:] = False
-        self.progress, self.escaping = local_minima.update_progress(self.progress, to_go, time, cfg)
-        return local_minima.escape_force(xy, target, repulsion, self.escaping, cfg.gain)
+        self.progress, self.escaping = local_minima.update_progress_numpy(
+            self.progress, to_go, time, cfg
+        )
+        return local_minima.escape_force_numpy(xy, target, repulsion, self.escaping, cfg.gain)

@@ -9,8 +9,6 @@ returns what the QP needs; the pipeline solves it and finishes the step stage by
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from mrt_mujoco.kernels.barrier import check
@@ -20,23 +18,27 @@ from mrt_mujoco.kernels.drive import (
     si_to_unicycle,
     wheel_loop_step,
 )
-from mrt_mujoco.kernels.jit import B1, F8, I8, O1, O2, OB1, OB2, R1, R2, RB1, W2, kernel, ro, types
+from mrt_mujoco.kernels.jit import (
+    B1,
+    F8,
+    I8,
+    O1,
+    O2,
+    OB1,
+    OB2,
+    R1,
+    R2,
+    RB1,
+    W2,
+    drop_stale_cache,
+    kernel,
+    ro,
+    types,
+)
 from mrt_mujoco.kernels.vectors import same
 
-# The kernel below compiles in kernels of these files, but numba's on-disk cache checks only the
-# stamp of this one: its cached code is dropped when one of them is newer.
-_COMPILED_IN = ("barrier.py", "drive.py", "vectors.py", "jit.py")
-
-
-def _drop_stale_cache() -> None:
-    here = Path(__file__).resolve()
-    newest = max((here.parent / name).stat().st_mtime for name in _COMPILED_IN)
-    for cached in (here.parent / "__pycache__").glob(f"{here.stem}.*.nb[ic]"):
-        if cached.stat().st_mtime < newest:
-            cached.unlink(missing_ok=True)
-
-
-_drop_stale_cache()
+# The kernel below compiles in kernels of these files (jit.drop_stale_cache).
+drop_stale_cache(__file__, ("barrier.py", "drive.py", "vectors.py", "jit.py"))
 
 
 @kernel(

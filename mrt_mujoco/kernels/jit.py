@@ -7,6 +7,7 @@ observation's read-only arrays pass without a copy; arrays a kernel returns are 
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numba
@@ -45,3 +46,14 @@ def kernel(signature: Any) -> Callable[[Callable[..., Any]], Any]:
     (a division by zero gives inf or NaN, as in the numpy reference, instead of raising);
     no fast-math, so every operation rounds as IEEE 754 says."""
     return numba.njit(signature, cache=True, error_model="numpy", nogil=True)
+
+
+def drop_stale_cache(module_file: str, compiled_in: tuple[str, ...]) -> None:
+    """Drop the on-disk cache of a kernel module that compiles in kernels of other files
+    (``compiled_in``, names in this folder): numba's cache checks only the stamp of the
+    module's own file, so its cached code goes when one of those files is newer."""
+    here = Path(module_file).resolve()
+    newest = max((here.parent / name).stat().st_mtime for name in compiled_in)
+    for cached in (here.parent / "__pycache__").glob(f"{here.stem}.*.nb[ic]"):
+        if cached.stat().st_mtime < newest:
+            cached.unlink(missing_ok=True)
