@@ -2,7 +2,9 @@
 
 Pure numpy, and nothing here knows about scenarios: polygons (regular, box, the payload's
 footprint), the ring of robot slots round the payload and its radius, convex hulls and
-widths, and containment tests. Points are (..., 2) arrays; poses are ``[x, y, yaw]``.
+widths, and containment tests. Points are (..., 2) arrays; poses are ``[x, y, yaw]``. With
+numba selected, the cage test of one instant (the controller's) is a compiled kernel
+(mrt_mujoco/kernels/cage.py), twin of :func:`cage_holds_near_numpy`.
 """
 
 from __future__ import annotations
@@ -11,6 +13,10 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from mrt_mujoco.kernels import choice
+
+_kernel = choice.load("cage")
 
 FloatArray = NDArray[np.float64]
 
@@ -226,9 +232,31 @@ def cage_holds_near(
     close by holds it like any other body). Arguments as :func:`cage_holds`."""
     robots = np.asarray(robots, dtype=float)
     payload = np.asarray(payload, dtype=float)
+    if _kernel is not None and robots.shape[0] == 1:  # one instant (the controller's)
+        held = _kernel.cage_holds_near(
+            robots[0],
+            payload[0],
+            min_width,
+            robot_radius,
+            reach,
+            np.asarray(obstacles, dtype=float).reshape(-1, 2),
+        )
+        return np.array([held])
+    return cage_holds_near_numpy(robots, payload, min_width, robot_radius, reach, obstacles)
+
+
+def cage_holds_near_numpy(
+    robots: ArrayLike,
+    payload: ArrayLike,
+    min_width: float,
+    robot_radius: float,
+    reach: float,
+    obstacles: ArrayLike = (),
+) -> np.ndarray:
+    """:func:`cage_holds_near` in numpy (its reference)."""
+    robots = np.asarray(robots, dtype=float)
+    payload = np.asarray(payload, dtype=float)
     near = np.hypot(*(robots - payload[:, None, :]).transpose(2, 0, 1)) < reach
-    if len(robots) == 1:  # one instant (the controller's check): no grouping
-        return cage_holds(robots[:, near[0]], payload, min_width, robot_radius, obstacles)
     out = np.zeros(len(robots), dtype=bool)
     for members in {tuple(row) for row in near}:
         rows = (near == members).all(axis=1)

@@ -223,6 +223,32 @@ def test_approach_step_in_two_kernels(rng: np.random.Generator, escape: bool) ->
     assert held > 0
 
 
+def test_cage_test_of_one_instant(rng: np.random.Generator) -> None:
+    """The controller's cage check (one instant) by its kernel says what
+    ``geometry.cage_holds_near_numpy`` says: rings regular and irregular, robots out of
+    reach, open gaps, the centre outside the ring, obstacles inside it."""
+    from mrt_mujoco import geometry
+    from mrt_mujoco.kernels import cage
+
+    held = 0
+    for trial in range(2000):
+        n = int(rng.integers(1, 14))
+        r = rng.uniform(0.3, 1.0)
+        regular = np.linspace(0, 2 * np.pi, n, endpoint=False) + rng.normal(0, 0.1, n)
+        angles = regular if trial % 2 else rng.uniform(0, 2 * np.pi, n)
+        radii = r * (1 + rng.normal(0, 0.1 if trial % 3 else 0.6, n))
+        centre = rng.uniform(-0.2, 0.2, 2)
+        robots = centre + np.column_stack([radii * np.cos(angles), radii * np.sin(angles)])
+        obstacles = rng.uniform(-1.5, 1.5, (int(rng.integers(0, 4)), 2))
+        width, reach = rng.uniform(0.1, 0.8), r * rng.uniform(0.9, 1.5)
+        expected = geometry.cage_holds_near_numpy(
+            robots[None], centre[None], width, 0.055, reach, obstacles
+        )[0]
+        assert cage.cage_holds_near(robots, centre, width, 0.055, reach, obstacles) == expected
+        held += int(expected)
+    assert 100 < held < 1900
+
+
 def test_unicycle_mappings_and_wheels(rng: np.random.Generator) -> None:
     r, axle, limit = 0.016, 0.105, 12.5
     for trial in range(TRIALS):
