@@ -327,6 +327,33 @@ def test_path_following(rng: np.random.Generator) -> None:
             close(fast.bend(arc, 0.3), ref.bend_numpy(arc, 0.3))
 
 
+def test_transport_along_the_payload_path(rng: np.random.Generator) -> None:
+    """The transport term's pull along the payload's path by its kernel equals
+    ``Transport.along_numpy``: on straight and bent stretches and near the path's end."""
+    from mrt_mujoco.control.transport import MIN_BEND_SPEED, Transport
+    from mrt_mujoco.scenario import load_scenario
+
+    scenario = load_scenario(ROOT / "scenarios" / "detour.yaml")
+    c = scenario.controller
+    f, g = c.formation, c.guidance
+    transport = Transport(c, 0.35, np.zeros((0, 3)), (3.0, 3.0), np.array([1.5, 0.5]))
+    near_end = 0
+    for _ in range(TRIALS):
+        path = np.cumsum(rng.normal(scale=0.3, size=(int(rng.integers(2, 8)), 2)), axis=0)
+        transport.paths.set(0, path)
+        for _ in range(3):
+            xy = path[0] + rng.normal(scale=0.2, size=2)
+            s, _ = transport.paths.project(xy[None])
+            got = paths.transport_along(
+                xy, float(s[0]), transport.paths.progress, transport.goal,
+                *transport.paths.arrays(), g.transport_lookahead, f.transport_gain,
+                f.transport_speed, MIN_BEND_SPEED,
+            )  # fmt: skip
+            close(got, transport.along_numpy(xy, s))
+            near_end += int(transport.paths.remaining()[0] <= g.transport_lookahead)
+    assert near_end > 0
+
+
 @pytest.mark.parametrize("n", [2, 6, 24])
 def test_safety_filter_fast_path(rng: np.random.Generator, n: int) -> None:
     half = (0.7, 0.5)

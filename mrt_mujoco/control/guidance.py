@@ -84,6 +84,12 @@ class PathSet:
         self._all = bool(self._has.all())
         self._lines = [p for p in self._polylines if p is not None]
 
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The padded arrays of the paths, as the kernels take them: segment starts and
+        vectors (N, K, 2), lengths and cumulated lengths (N, K), which segments exist (N, K),
+        the paths' lengths (N,)."""
+        return self._a, self._d, self._len, self._cum, self._valid, self._total
+
     def project(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Arc length of each body's projection on its path, and its distance from it (N,)
         (0 and inf for bodies without a path); advances ``progress``."""

@@ -20,7 +20,10 @@ import numpy as np
 from mrt_mujoco import footprint, planning
 from mrt_mujoco.control import formation
 from mrt_mujoco.control.guidance import PathSet
+from mrt_mujoco.kernels import choice
 from mrt_mujoco.robot import ROBOT_RADIUS
+
+_kernel = choice.load("paths")
 
 if TYPE_CHECKING:
     from mrt_mujoco.scenario import ControllerConfig
@@ -115,11 +118,28 @@ class Transport:
         if self.paths.has_path[0] and off[0] > g.replan_deviation:
             self.plan(xy[0])
             s, off = self.paths.project(xy)
-        if not self.paths.has_path[0] or self.paths.remaining()[0] <= g.transport_lookahead:
+        if not self.paths.has_path[0]:
             return formation.transport_velocity(
                 xy[0], self.goal, f.transport_gain, f.transport_speed
             )
-        carrot = self.paths.point_at(s + g.transport_lookahead)[0]
-        bend = float(self.paths.bend(s, 2 * g.transport_lookahead)[0])
+        if _kernel is None:
+            return self.along_numpy(xy[0], s)
+        p = self.paths
+        return _kernel.transport_along(
+            xy[0], float(s[0]), p.progress, self.goal, *p.arrays(),
+            g.transport_lookahead, f.transport_gain, f.transport_speed, MIN_BEND_SPEED,
+        )  # fmt: skip
+
+    def along_numpy(self, payload_xy: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """The transport velocity (2,) of the payload projected at arc length ``s`` (1,) on
+        its path: toward the carrot ahead, slowed where the path bends, or straight at the
+        goal over the last stretch (the numpy reference of the kernel)."""
+        f, g = self.c.formation, self.c.guidance
+        if self.paths.remaining()[0] <= g.transport_lookahead:
+            return formation.transport_velocity_numpy(
+                payload_xy, self.goal, f.transport_gain, f.transport_speed
+            )
+        carrot = self.paths.point_at_numpy(s + g.transport_lookahead)[0]
+        bend = float(self.paths.bend_numpy(s, 2 * g.transport_lookahead)[0])
         speed = f.transport_speed * max(MIN_BEND_SPEED, math.cos(min(bend, math.pi / 2)))
-        return formation.transport_velocity(xy[0], carrot, f.transport_gain, speed)
+        return formation.transport_velocity_numpy(payload_xy, carrot, f.transport_gain, speed)

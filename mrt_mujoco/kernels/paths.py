@@ -3,7 +3,9 @@
 
 A path set is held as padded arrays over bodies and segments: segment starts ``a`` and vectors
 ``d`` (N, K, 2), lengths and cumulated arc lengths at the starts (N, K), which segments exist
-(N, K) and which bodies have a path (N,).
+(N, K) and which bodies have a path (N,). ``transport_along`` is the transport term's pull
+along the payload's path: reference ``mrt_mujoco/control/transport.py``
+``Transport.along_numpy``.
 """
 
 from __future__ import annotations
@@ -12,7 +14,24 @@ import math
 
 import numpy as np
 
-from mrt_mujoco.kernels.jit import F8, O1, O2, R1, R2, R3, RB1, RB2, W1, kernel, types
+from mrt_mujoco.kernels.formation import transport_velocity
+from mrt_mujoco.kernels.jit import (
+    F8,
+    O1,
+    O2,
+    R1,
+    R2,
+    R3,
+    RB1,
+    RB2,
+    W1,
+    drop_stale_cache,
+    kernel,
+    types,
+)
+
+# transport_along compiles in a kernel of formation.py (jit.drop_stale_cache).
+drop_stale_cache(__file__, ("formation.py", "jit.py"))
 
 
 @kernel(F8(F8, F8, R3, R3, R2, types.int64, types.int64))
@@ -126,3 +145,33 @@ def bend(
         # The dot product sums from +0, as numpy's sum does: a zero span gives atan2(0, +0) = 0.
         out[i] = abs(math.atan2(ux * vy - uy * vx, 0.0 + ux * vx + uy * vy))
     return out
+
+
+@kernel(O1(R1, F8, R1, R1, R3, R3, R2, R2, RB2, R1, F8, F8, F8, F8))
+def transport_along(
+    reference: np.ndarray,
+    s: float,
+    progress: np.ndarray,
+    goal: np.ndarray,
+    a: np.ndarray,
+    d: np.ndarray,
+    length: np.ndarray,
+    cum: np.ndarray,
+    valid: np.ndarray,
+    total: np.ndarray,
+    lookahead: float,
+    gain: float,
+    speed: float,
+    min_bend_speed: float,
+) -> np.ndarray:
+    """The transport velocity (2,) of the payload at ``reference`` projected at arc length
+    ``s`` on its path (body 0 of the arrays): toward the carrot ``lookahead`` ahead, at
+    ``speed`` slowed where the path bends over twice that (to ``min_bend_speed`` of it at a
+    right angle or more), or straight at the goal within ``lookahead`` of the path's end."""
+    if max(total[0] - progress[0], 0.0) <= lookahead:
+        return transport_velocity(reference, goal, gain, speed)
+    at = np.array([s])
+    carrot = point_at(at + lookahead, a, d, length, cum, valid, total)[0]
+    turn = bend(at, 2 * lookahead, a, d, length, cum, valid, total)[0]
+    slowed = speed * max(min_bend_speed, math.cos(min(turn, math.pi / 2)))
+    return transport_velocity(reference, carrot, gain, slowed)
