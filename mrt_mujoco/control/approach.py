@@ -30,7 +30,7 @@ from mrt_mujoco.control import drive, fields, local_minima, pid
 from mrt_mujoco.control.guidance import PathSet
 from mrt_mujoco.kernels import choice
 from mrt_mujoco.robot import ROBOT_RADIUS
-from mrt_mujoco.vectors import norms, norms_numpy
+from mrt_mujoco.vectors import norms, norms_numpy, same
 
 _kernel = choice.load("approach")
 
@@ -206,7 +206,9 @@ class Approach:
         does not count)."""
         if self.planned_for is None:
             return False
-        return bool(np.array_equal(self.planned_for[~stopped], slots[~stopped]))
+        if not stopped.any():
+            return same(self.planned_for, slots)
+        return bool(((self.planned_for == slots).all(axis=1) | stopped).all())
 
     # ---------------------------------------------------------------- one step
 
