@@ -108,17 +108,16 @@ def _bitangents(
 
 
 def _arcs_free(
-    c: np.ndarray,
-    r: float,
+    discs: np.ndarray,
+    owner: np.ndarray,
     start: np.ndarray,
     span: np.ndarray,
-    others: np.ndarray,
     bounds: Bounds | None,
 ) -> np.ndarray:
-    """Whether each arc of the circle (``c``, ``r``) from angle ``start[j]`` counter-clockwise
-    by ``span[j]`` stays inside the bounds and out of the ``others`` discs (M, 3), checked at
-    samples every ``ARC_STEP`` rad or closer: those of ``np.linspace(0, span, m)``, ``m =
-    max(2, int(span / ARC_STEP) + 2)``, all arcs' samples at once."""
+    """Whether each arc of disc ``owner[j]`` (of ``discs`` (M, 3)) from angle ``start[j]``
+    counter-clockwise by ``span[j]`` stays inside the bounds and out of the other discs,
+    checked at samples every ``ARC_STEP`` rad or closer: those of ``np.linspace(0, span,
+    m)``, ``m = max(2, int(span / ARC_STEP) + 2)``; all arcs' samples at once."""
     m = np.maximum(2, (span / ARC_STEP).astype(np.int64) + 2)
     ends = np.cumsum(m)
     first = ends - m
@@ -128,11 +127,15 @@ def _arcs_free(
     offsets = (np.arange(int(ends[-1])) - first[arc_of]) * step[arc_of]
     offsets[ends - 1] = span
     samples = start[arc_of] + offsets
-    arc = c + r * np.column_stack([np.cos(samples), np.sin(samples)])
+    disc_of = owner[arc_of]
+    c, r = discs[disc_of, :2], discs[disc_of, 2]
+    arc = c + r[:, None] * np.column_stack([np.cos(samples), np.sin(samples)])
     free = _inside_bounds(arc, bounds)
-    if len(others):
-        dist = np.hypot(*(arc[:, None] - others[None, :, :2]).transpose(2, 0, 1))
-        free &= (dist >= others[None, :, 2] - 1e-7).all(axis=1)
+    if len(discs) > 1:
+        dist = np.hypot(*(arc[:, None] - discs[None, :, :2]).transpose(2, 0, 1))
+        clear = dist >= discs[None, :, 2] - 1e-7
+        clear[np.arange(len(arc)), disc_of] = True  # an arc's own disc does not block it
+        free &= clear.all(axis=1)
     return np.logical_and.reduceat(free, first)
 
 
@@ -267,22 +270,33 @@ class DiscPlanner:
     def _arcs(self, points: list[np.ndarray], disc: list[int]) -> list[tuple[int, int, float]]:
         """Free arcs between neighbouring tangent points on each disc, each split at its
         midpoint (a new node) so that two arcs between the same points stay two paths."""
-        out = []
         by_disc: dict[int, list[int]] = {}
         for node, k in enumerate(disc):
             if k >= 0:
                 by_disc.setdefault(k, []).append(node)
+        rings = []  # per disc with arcs: (k, its nodes, their angular order, the next's)
         for k, nodes in by_disc.items():
             if len(nodes) < 2:
                 continue
-            c, r = self.discs[k, :2], self.discs[k, 2]
+            c = self.discs[k, :2]
             angles = np.array([math.atan2(*(points[n] - c)[::-1]) for n in nodes])
             order = np.argsort(angles)
-            following = np.roll(order, -1)
-            start = angles[order]
-            span = (angles[following] - start) % (2 * math.pi)
-            free = _arcs_free(c, r, start, span, np.delete(self.discs, k, axis=0), self.bounds)
-            for a_idx, b_idx, a0, d, ok in zip(order, following, start, span, free, strict=True):
+            rings.append((k, nodes, order, np.roll(order, -1), angles))
+        if not rings:
+            return []
+        owner = np.concatenate([np.full(len(ring[1]), ring[0]) for ring in rings])
+        start = np.concatenate([ring[4][ring[2]] for ring in rings])
+        span = np.concatenate(
+            [(ring[4][ring[3]] - ring[4][ring[2]]) % (2 * math.pi) for ring in rings]
+        )
+        free = _arcs_free(self.discs, owner, start, span, self.bounds)
+        out = []
+        j = 0
+        for k, nodes, order, following, _ in rings:
+            c, r = self.discs[k, :2], self.discs[k, 2]
+            for a_idx, b_idx in zip(order, following, strict=True):
+                a0, d, ok = start[j], span[j], free[j]
+                j += 1
                 if not ok:
                     continue
                 mid_angle = a0 + d / 2
