@@ -29,7 +29,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from scipy import signal
 
 from mrt_mujoco.kernels import choice
 
@@ -224,6 +223,9 @@ def analytic_step_response(
     gains: PidConfig, t: np.ndarray, derivative_on: DerivativeOn = "error"
 ) -> np.ndarray:
     """Unit step response of :func:`closed_loop_tf` at times ``t`` (scipy.signal)."""
+    # scipy.signal (with scipy.stats) takes half a second to import: not on a mission's path.
+    from scipy import signal
+
     _, y = signal.step(closed_loop_tf(gains, derivative_on), T=np.asarray(t, dtype=float))
     return np.asarray(y)
 
