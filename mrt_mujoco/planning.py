@@ -274,37 +274,34 @@ class DiscPlanner:
         for node, k in enumerate(disc):
             if k >= 0:
                 by_disc.setdefault(k, []).append(node)
-        rings = []  # per disc with arcs: (k, its nodes, their angular order, the next's)
+        arcs = []  # (disc, from node, to node): between neighbouring tangent points
+        starts, spans = [], []
         for k, nodes in by_disc.items():
             if len(nodes) < 2:
                 continue
             c = self.discs[k, :2]
             angles = np.array([math.atan2(*(points[n] - c)[::-1]) for n in nodes])
             order = np.argsort(angles)
-            rings.append((k, nodes, order, np.roll(order, -1), angles))
-        if not rings:
+            following = np.roll(order, -1)
+            starts.append(angles[order])
+            spans.append((angles[following] - angles[order]) % (2 * math.pi))
+            arcs += [(k, nodes[a], nodes[b]) for a, b in zip(order, following, strict=True)]
+        if not arcs:
             return []
-        owner = np.concatenate([np.full(len(ring[1]), ring[0]) for ring in rings])
-        start = np.concatenate([ring[4][ring[2]] for ring in rings])
-        span = np.concatenate(
-            [(ring[4][ring[3]] - ring[4][ring[2]]) % (2 * math.pi) for ring in rings]
-        )
+        start, span = np.concatenate(starts), np.concatenate(spans)
+        owner = np.array([k for k, _, _ in arcs])
         free = _arcs_free(self.discs, owner, start, span, self.bounds)
         out = []
-        j = 0
-        for k, nodes, order, following, _ in rings:
+        for (k, a, b), a0, d, ok in zip(arcs, start, span, free, strict=True):
+            if not ok:
+                continue
             c, r = self.discs[k, :2], self.discs[k, 2]
-            for a_idx, b_idx in zip(order, following, strict=True):
-                a0, d, ok = start[j], span[j], free[j]
-                j += 1
-                if not ok:
-                    continue
-                mid_angle = a0 + d / 2
-                mid = self._node(
-                    points, disc, c + r * np.array([math.cos(mid_angle), math.sin(mid_angle)]), k
-                )
-                out.append((nodes[a_idx], mid, float(r * d / 2)))
-                out.append((mid, nodes[b_idx], float(r * d / 2)))
+            mid_angle = a0 + d / 2
+            mid = self._node(
+                points, disc, c + r * np.array([math.cos(mid_angle), math.sin(mid_angle)]), k
+            )
+            out.append((a, mid, float(r * d / 2)))
+            out.append((mid, b, float(r * d / 2)))
         return out
 
     def _polyline(self, nodes: list[int], points: list[np.ndarray], disc: list[int]) -> np.ndarray:
