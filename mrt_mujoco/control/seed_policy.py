@@ -91,7 +91,6 @@ class SeedController:
         self.approach.reset()
         self.transport.reset()
         self._slot_of: np.ndarray | None = None  # ring index of each robot, -1 if inactive
-        self._all_slots: np.ndarray | None = None  # each robot's slot while all are active
         self._adjacency = np.zeros((self.n, self.n), dtype=bool)
         self._desired = np.zeros((self.n, self.n))
         self.formation = Formation.from_graph(self._adjacency, self._desired)
@@ -113,11 +112,7 @@ class SeedController:
         """
         if self._slot_of is None:
             raise RuntimeError("slots are assigned on the first call")
-        if self._all_slots is not None:  # every robot has a slot: the ring, in robot order
-            return self._all_slots.copy()
-        out = xy.copy()
-        out[self.active] = self._ring_xy[self._slot_of[self.active]]
-        return out
+        return np.where(self.active[:, None], self._slot_xy, xy)
 
     def _assign(self, xy: np.ndarray, payload: np.ndarray, ring: np.ndarray | None = None) -> None:
         """Assign the active robots to the slots of ``ring`` (the regular ring round the
@@ -129,11 +124,10 @@ class SeedController:
             ring = geometry.outline_slots(self.scenario.payload.polygon, payload, act.size, offset)
         elif ring is None:
             ring = geometry.slot_ring(payload[:2], float(payload[2]), act.size, self._radius)
-        self._ring_xy = ring
         self._slot_of = np.full(self.n, -1)
         # Robots take slots by minimum total distance, not by index.
         self._slot_of[act] = fields.assign_slots(xy[act], ring)
-        self._all_slots = ring[self._slot_of] if act.size == self.n else None
+        self._slot_xy = ring[np.maximum(self._slot_of, 0)]  # each robot's (inactive: unused)
         # The graph is defined on the ring's order (a rigid graph's edges follow the polygon).
         g = formation.graph(self._c.formation.graph, act.size)
         k = self._slot_of[act]
@@ -235,7 +229,6 @@ class SeedController:
         newly = np.nonzero(self.active & ~active)[0]
         self.failed += [int(i) for i in newly]
         self.active = active.copy()
-        self._all_slots = None
         n_active = int(active.sum())
         lost = ", ".join(map(str, self.failed))
         what = f"robot {', '.join(map(str, newly))} failed at {time:.1f} s"
