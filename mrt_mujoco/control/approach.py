@@ -30,7 +30,7 @@ from mrt_mujoco.control import drive, fields, local_minima, pid
 from mrt_mujoco.control.guidance import PathSet
 from mrt_mujoco.kernels import choice
 from mrt_mujoco.robot import ROBOT_RADIUS
-from mrt_mujoco.vectors import norms, norms_numpy, same
+from mrt_mujoco.vectors import norms, norms_numpy
 
 _kernel = choice.load("approach")
 
@@ -206,8 +206,6 @@ class Approach:
         does not count)."""
         if self.planned_for is None:
             return False
-        if not stopped.any():
-            return same(self.planned_for, slots)
         return bool(((self.planned_for == slots).all(axis=1) | stopped).all())
 
     # ---------------------------------------------------------------- one step
@@ -254,17 +252,14 @@ class Approach:
         """:meth:`command_numpy` by one kernel (mrt_mujoco/kernels/approach.py)."""
         c = self.c
         f, e, g, p = c.fields, c.escape, c.pid, self.progress
-        fresh = p is None
-        zeros = np.zeros(self.n)
+        watch = (np.zeros(self.n),) * 3 if p is None else (p.best, p.since, p.escape_until)
         force, best, since, until, escaping = _kernel.pull(
             xy, slots, carrot, guided, self.paths.remaining(), time,
             self.obstacle_xy, self.obstacle_r, ROBOT_RADIUS,
             np.asarray(payload_xy, dtype=float).reshape(2), self.payload_radius,
             f.k_attract, f.k_obstacle, f.obstacle_range, f.k_robot, f.robot_range,
             f.k_payload, f.payload_range, 2.0 * ROBOT_RADIUS,
-            e.enabled, fresh, self._replanned,
-            zeros if fresh else p.best, zeros if fresh else p.since,
-            zeros if fresh else p.escape_until,
+            e.enabled, p is None, self._replanned, *watch,
             e.min_progress, e.window, e.far, e.duration, e.gain,
         )  # fmt: skip
         if e.enabled:

@@ -130,15 +130,7 @@ class PathSet:
         """Points (N, 2) at arc lengths ``s`` (N,) along each body's path (clamped to it)."""
         if _kernel is None or getattr(s, "shape", None) != (self.n,):
             return self.point_at_numpy(s)
-        return _kernel.point_at(
-            np.asarray(s, dtype=float),
-            self._a,
-            self._d,
-            self._len,
-            self._cum,
-            self._valid,
-            self._total,
-        )
+        return _kernel.point_at(np.asarray(s, dtype=float), *self.arrays())
 
     def point_at_numpy(self, s: np.ndarray) -> np.ndarray:
         """:meth:`point_at` in numpy (its reference)."""
@@ -168,16 +160,7 @@ class PathSet:
         """Angle (N,) (rad) the path turns between arc lengths ``s`` and ``s + span``."""
         if _kernel is None or getattr(s, "shape", None) != (self.n,):
             return self.bend_numpy(s, span)
-        return _kernel.bend(
-            np.asarray(s, dtype=float),
-            span,
-            self._a,
-            self._d,
-            self._len,
-            self._cum,
-            self._valid,
-            self._total,
-        )
+        return _kernel.bend(np.asarray(s, dtype=float), span, *self.arrays())
 
     def bend_numpy(self, s: np.ndarray, span: float) -> np.ndarray:
         """:meth:`bend` in numpy (its reference)."""
